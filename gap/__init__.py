@@ -1,0 +1,1 @@
+"""Sim-to-real gap diagnosis (filled by issue 6; see DESIGN.md)."""

@@ -1,0 +1,35 @@
+"""The architecture cannot drift unnoticed: import layers (import-linter) and style (ruff)."""
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).parents[1]
+
+
+def _tool(name):
+    exe = Path(sys.executable).with_name(name)
+    found = str(exe) if exe.exists() else shutil.which(name)
+    if found is None:
+        pytest.fail(f"{name} is not installed: pip install '.[test]'")
+    return found
+
+
+def test_one_way_dependencies_hold():
+    # the layers contract in pyproject.toml: frames -> models -> search|paramid -> gap -> tvsid
+    run = subprocess.run([_tool("lint-imports")], cwd=ROOT, capture_output=True, text=True)
+    assert run.returncode == 0, run.stdout + run.stderr
+
+
+def test_code_style():
+    run = subprocess.run([_tool("ruff"), "check", "."], cwd=ROOT, capture_output=True, text=True)
+    assert run.returncode == 0, run.stdout + run.stderr
+
+
+def test_frames_is_pure_python():
+    # DESIGN.md: the frame runtime knows nothing of structures and needs no numpy
+    code = "import sys, frames; sys.exit('numpy' in sys.modules)"
+    assert subprocess.run([sys.executable, "-c", code], cwd=ROOT).returncode == 0
