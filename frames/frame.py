@@ -218,7 +218,8 @@ class Frame:
         try:
             return self._resolved[slot]
         except KeyError:
-            return self._find(slot).value
+            pass  # resolve outside the handler: no chained KeyError in tracebacks
+        return self._find(slot).value
 
     def explain(self, slot):
         """Read ``slot`` and say how it resolved (an :class:`Explanation`)."""

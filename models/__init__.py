@@ -1,6 +1,27 @@
-"""Structural physics and model frames: spring-mass systems (and, as the project grows,
-beams, modal analysis and measured-data I/O)."""
+"""Structural physics and model frames: beams (Euler-Bernoulli and Timoshenko FE, closed
+forms), spring-mass systems, modal analysis, modal data and its files, and the paper's
+model spaces built on frames/."""
 
-from .spring_mass import spring_mass_space
+from .beam import Attachment, Beam, FEModel, Segment, assemble, fe_modal_data
+from .exact import exact_modal_data, frequencies, mode_shape
+from .io import read_modal, write_modal
+from .modal import (
+    ModalData,
+    ModalDataError,
+    comac,
+    corrupt,
+    mac,
+    modal_analysis,
+    normalize_shapes,
+    pair_modes,
+)
+from .space import beam_space
+from .spring_mass import appendix_space, chain_matrices, spring_mass_space
 
-__all__ = ["spring_mass_space"]
+__all__ = [
+    "Attachment", "Beam", "FEModel", "ModalData", "ModalDataError", "Segment",
+    "appendix_space", "assemble", "beam_space", "chain_matrices", "comac", "corrupt",
+    "exact_modal_data", "fe_modal_data", "frequencies", "mac", "modal_analysis",
+    "mode_shape", "normalize_shapes", "pair_modes", "read_modal", "spring_mass_space",
+    "write_modal",
+]

@@ -9,7 +9,8 @@ import math
 
 from frames import KnowledgeBase
 
-__all__ = ["M1", "M4", "K", "SPRING_MASS_LAYOUT", "omega_demon", "respond", "spring_mass_space"]
+__all__ = ["A1_LAYOUT", "K", "M1", "M4", "SPRING_MASS_LAYOUT", "appendix_space",
+           "chain_matrices", "omega_demon", "respond", "spring_mass_space"]
 
 M1, M4, K = 1.0, 2.0, 100.0  # kg, kg, N/m: the values of the paper's appendix
 
@@ -60,3 +61,65 @@ def spring_mass_space():
     root.define("omega", if_needed=omega_demon)
     root.define_method("response", respond)
     return kb
+
+
+# Fig. A1: the appendix's two-level space.  Level 1 discriminates on the sum of the spring
+# constants, level 2 on omega^2 = sum(k) / m (eq. A2: J = (sum k) p_k + d(omega^2) q_k).
+A1_LAYOUT = (
+    ("a1_root", None, {}),
+    ("a1_one_spring", "a1_root", {"springs": [100.0], "mass": M1}),
+    ("a1_two_springs", "a1_root", {"springs": [100.0, 100.0], "mass": M4}),
+    ("a1_one_spring_m1", "a1_one_spring", {"mass": M1}),  # omega^2 = 100
+    ("a1_one_spring_m4", "a1_one_spring", {"mass": M4}),  # omega^2 = 50
+    ("a1_two_springs_m4", "a1_two_springs", {"mass": M4}),  # omega^2 = 100, as m1 and k
+    ("a1_two_springs_w150", "a1_two_springs", {"mass": 200.0 / 150.0}),  # omega^2 = 150
+)
+
+
+def sum_k_demon(frame, slot):
+    """if_needed for ``sum_k``: the sum of the receiver's spring constants, N/m."""
+    return float(sum(frame.get("springs")))
+
+
+def omega2_demon(frame, slot):
+    """if_needed for ``omega2``: sum(k) / m, rad^2/s^2."""
+    return frame.get("sum_k") / frame.get("mass")
+
+
+def appendix_space():
+    """The spring-mass space of the appendix's Fig. A1 as frames.
+
+    >>> kb = appendix_space()
+    >>> [kb[n].get("omega2") for n in ("a1_one_spring_m1", "a1_two_springs_m4")]
+    [100.0, 100.0]
+    """
+    kb = KnowledgeBase()
+    for name, parent, slots in A1_LAYOUT:
+        kb.create(name, [parent] if parent else [], slots=slots)
+    kb["a1_root"].define("sum_k", if_needed=sum_k_demon)
+    kb["a1_root"].define("omega2", if_needed=omega2_demon)
+    return kb
+
+
+def chain_matrices(n, mass=1.0, stiffness=100.0, *, right="free"):
+    """(K, M) of a chain of ``n`` equal masses (kg) joined by equal springs (N/m), the
+    first spring to ground; ``right="fixed"`` adds a last spring to ground.
+
+    The fixed-free chain has omega_j = 2 sqrt(k/m) sin((2j - 1) pi / (2 (2n + 1))).
+    """
+    import numpy as np
+
+    if n < 1:
+        raise ValueError(f"a chain needs at least one mass, got n={n}")
+    if right not in ("free", "fixed"):
+        raise ValueError(f"right must be 'free' or 'fixed', got {right!r}")
+    K = np.zeros((n, n))
+    for i in range(n):
+        K[i, i] += stiffness
+        if i > 0:
+            K[i - 1, i - 1] += stiffness
+            K[i - 1, i] -= stiffness
+            K[i, i - 1] -= stiffness
+    if right == "fixed":
+        K[n - 1, n - 1] += stiffness
+    return K, mass * np.eye(n)

@@ -1,0 +1,372 @@
+"""Beams: the immutable beam description and its finite-element model (Euler-Bernoulli or
+Timoshenko, two-node elements with a deflection and a rotation per node).
+
+Glossary
+--------
+x : position along the beam from the left end, m.
+w, theta : transverse deflection (m) and rotation (rad), the two DOFs of a node.
+EI : bending stiffness, N m^2.   m : mass per length, kg/m.
+M, K : n x n mass and stiffness matrices of the free DOFs.
+P : axial load, N (tension positive).
+End conditions: ``clamped`` (w = theta = 0), ``pinned`` (w = 0), ``sliding`` (theta = 0),
+``free`` (neither); springs and masses may be added at any end or interior point.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+__all__ = [
+    "END_CONDITIONS",
+    "Attachment",
+    "Beam",
+    "FEModel",
+    "Segment",
+    "assemble",
+    "cowper_shear_coefficient",
+    "fe_modal_data",
+]
+
+END_CONDITIONS = ("clamped", "pinned", "free", "sliding")
+
+
+def cowper_shear_coefficient(poisson_ratio):
+    """Cowper's (1966) shear coefficient of a rectangular section: 10(1+nu)/(12+11nu)."""
+    return 10 * (1 + poisson_ratio) / (12 + 11 * poisson_ratio)
+
+
+@dataclass(frozen=True)
+class Attachment:
+    """A point mass and/or springs at ``position`` (m from the left end).
+
+    ``mass`` in kg, ``rotary_inertia`` in kg m^2, ``translational`` spring in N/m,
+    ``rotational`` spring in N m/rad.
+    """
+
+    position: float
+    mass: float = 0.0
+    rotary_inertia: float = 0.0
+    translational: float = 0.0
+    rotational: float = 0.0
+
+
+@dataclass(frozen=True)
+class Segment:
+    """Bending stiffness and mass per length scaled by factors between ``start`` and
+    ``end`` (m): a local stiffness loss is ``stiffness_factor < 1``."""
+
+    start: float
+    end: float
+    stiffness_factor: float = 1.0
+    mass_factor: float = 1.0
+
+
+def _check_positive(name, value):
+    if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+        raise ValueError(f"beam {name} must be a positive finite number, got {value!r}")
+
+
+@dataclass(frozen=True)
+class Beam:
+    """A straight beam of rectangular section; SI units.  Operations return new beams.
+
+    >>> b = Beam(length=1.2, width=0.019, height=0.0048, youngs_modulus=69e9, density=2710)
+    >>> b.with_mass(1.2, 0.05)
+    Beam(L=1.2 m, clamped-free, EI=12.08 N m^2, m=0.2472 kg/m, 1 attachment(s))
+    """
+
+    length: float
+    width: float
+    height: float
+    youngs_modulus: float
+    density: float
+    poisson_ratio: float = 0.3
+    left: str = "clamped"
+    right: str = "free"
+    attachments: tuple[Attachment, ...] = ()
+    segments: tuple[Segment, ...] = ()
+    axial_load: float = 0.0
+    shear_coefficient: float | None = None  # None: Cowper's value for a rectangle
+
+    def __post_init__(self):
+        for name in ("length", "width", "height", "youngs_modulus", "density"):
+            _check_positive(name, getattr(self, name))
+        if not (0 <= self.poisson_ratio < 0.5):
+            raise ValueError(f"beam poisson_ratio must be in [0, 0.5), got {self.poisson_ratio!r}")
+        for side in ("left", "right"):
+            if getattr(self, side) not in END_CONDITIONS:
+                raise ValueError(f"beam {side} end {getattr(self, side)!r} is not one of "
+                                 f"{', '.join(END_CONDITIONS)}")
+        for a in self.attachments:
+            if not 0 <= a.position <= self.length:
+                raise ValueError(f"attachment at {a.position!r} m lies outside the beam "
+                                 f"[0, {self.length}] m")
+            if min(a.mass, a.rotary_inertia, a.translational, a.rotational) < 0:
+                raise ValueError(f"attachment at {a.position} m has a negative value: {a}")
+        for s in self.segments:
+            if not 0 <= s.start < s.end <= self.length:
+                raise ValueError(f"segment [{s.start}, {s.end}] m is not inside the beam")
+            if s.stiffness_factor <= 0 or s.mass_factor <= 0:
+                raise ValueError(f"segment factors must be positive: {s}")
+
+    # -- derived section properties (eq. 17: I = b h^3 / 12, m = rho b h) --------------
+    @property
+    def area(self):
+        return self.width * self.height
+
+    @property
+    def second_moment(self):
+        return self.width * self.height**3 / 12
+
+    @property
+    def EI(self):  # noqa: N802 - the field's name
+        return self.youngs_modulus * self.second_moment
+
+    @property
+    def mass_per_length(self):
+        return self.density * self.area
+
+    @property
+    def mass(self):
+        """Mass of the beam alone, kg."""
+        return self.mass_per_length * self.length
+
+    @property
+    def kappa(self):
+        if self.shear_coefficient is not None:
+            return self.shear_coefficient
+        return cowper_shear_coefficient(self.poisson_ratio)
+
+    @property
+    def shear_modulus(self):
+        return self.youngs_modulus / (2 * (1 + self.poisson_ratio))
+
+    def __repr__(self):
+        extra = f", {len(self.attachments)} attachment(s)" if self.attachments else ""
+        extra += f", {len(self.segments)} segment(s)" if self.segments else ""
+        extra += f", P={self.axial_load:g} N" if self.axial_load else ""
+        return (f"Beam(L={self.length:g} m, {self.left}-{self.right}, EI={self.EI:.4g} N m^2, "
+                f"m={self.mass_per_length:.4g} kg/m{extra})")
+
+    # -- variations (immutable: each returns a new beam) ------------------------------
+    def with_ends(self, left, right):
+        return replace(self, left=left, right=right)
+
+    def with_mass(self, position, mass, rotary_inertia=0.0):
+        return replace(self, attachments=self.attachments + (
+            Attachment(position, mass=mass, rotary_inertia=rotary_inertia),))
+
+    def with_spring(self, position, translational=0.0, rotational=0.0):
+        return replace(self, attachments=self.attachments + (
+            Attachment(position, translational=translational, rotational=rotational),))
+
+    def with_segment(self, start, end, stiffness_factor=1.0, mass_factor=1.0):
+        return replace(self, segments=self.segments + (
+            Segment(start, end, stiffness_factor, mass_factor),))
+
+    def bare(self):
+        """The same beam and ends without attachments, segments or axial load."""
+        return replace(self, attachments=(), segments=(), axial_load=0.0)
+
+    def with_axial_load(self, load):
+        return replace(self, axial_load=load)
+
+    @property
+    def is_uniform(self):
+        """No segments and attachments only at the ends: closed forms may apply."""
+        return not self.segments and all(
+            a.position in (0.0, self.length) for a in self.attachments)
+
+    def end_attachment(self, side):
+        """The springs and masses summed at one end: (kt, kr, mass, inertia)."""
+        x = 0.0 if side == "left" else self.length
+        at = [a for a in self.attachments if a.position == x]
+        return (sum(a.translational for a in at), sum(a.rotational for a in at),
+                sum(a.mass for a in at), sum(a.rotary_inertia for a in at))
+
+
+@dataclass(frozen=True, repr=False)
+class FEModel:
+    """Assembled matrices of the free DOFs and what is needed to read shapes back."""
+
+    beam: Beam
+    nodes: np.ndarray  # node positions, m
+    M: np.ndarray
+    K: np.ndarray
+    free: np.ndarray  # indices of the free DOFs among the 2 * n_nodes DOFs
+    theory: str = "euler"
+    lumped: bool = False
+    extra: dict = field(default_factory=dict)
+
+    def __repr__(self):
+        return (f"FEModel({self.theory}, {len(self.nodes) - 1} elements, "
+                f"{len(self.free)} free DOFs, {'lumped' if self.lumped else 'consistent'} mass)")
+
+    @property
+    def n_dof(self):
+        return len(self.free)
+
+    def full(self, phi):
+        """Free-DOF vectors (n_free, k) expanded with zeros at the constrained DOFs."""
+        phi = np.asarray(phi)
+        out = np.zeros((2 * len(self.nodes),) + phi.shape[1:], dtype=phi.dtype)
+        out[self.free] = phi
+        return out
+
+    def interpolation(self, positions):
+        """Matrix T (n_positions, n_free) with w(x) = T @ q (Hermite cubic shape functions)."""
+        positions = np.asarray(positions, dtype=float)
+        if positions.size and (positions.min() < -1e-12 or positions.max() > self.beam.length
+                               + 1e-12):
+            raise ValueError(f"positions must lie on the beam [0, {self.beam.length}] m")
+        T = np.zeros((positions.size, 2 * len(self.nodes)))
+        e = np.clip(np.searchsorted(self.nodes, positions, side="right") - 1, 0,
+                    len(self.nodes) - 2)
+        h = self.nodes[e + 1] - self.nodes[e]
+        xi = np.clip((positions - self.nodes[e]) / h, 0.0, 1.0)
+        cols = np.stack([2 * e, 2 * e + 1, 2 * e + 2, 2 * e + 3], axis=1)
+        vals = np.stack([1 - 3 * xi**2 + 2 * xi**3, h * (xi - 2 * xi**2 + xi**3),
+                         3 * xi**2 - 2 * xi**3, h * (-xi**2 + xi**3)], axis=1)
+        np.put_along_axis(T, cols, vals, axis=1)
+        return T[:, self.free]
+
+    def dof(self, position, kind="w"):
+        """Index among the free DOFs of the node at ``position`` (``kind`` "w" or "theta")."""
+        i = int(np.argmin(abs(self.nodes - position)))
+        if abs(self.nodes[i] - position) > 1e-9 * self.beam.length:
+            raise ValueError(f"no node at {position} m")
+        full = 2 * i + (kind == "theta")
+        hit = np.flatnonzero(self.free == full)
+        if not hit.size:
+            raise ValueError(f"the {kind} DOF at {position} m is constrained")
+        return int(hit[0])
+
+
+def _element_matrices(h, EI, m, theory, beam, lumped):
+    """Element stiffness, mass and unit-load geometric stiffness (4 x 4)."""
+    if theory == "euler":
+        k = EI / h**3 * np.array([[12, 6 * h, -12, 6 * h],
+                                  [6 * h, 4 * h * h, -6 * h, 2 * h * h],
+                                  [-12, -6 * h, 12, -6 * h],
+                                  [6 * h, 2 * h * h, -6 * h, 4 * h * h]])
+        mm = m * h / 420 * np.array([[156, 22 * h, 54, -13 * h],
+                                     [22 * h, 4 * h * h, 13 * h, -3 * h * h],
+                                     [54, 13 * h, 156, -22 * h],
+                                     [-13 * h, -3 * h * h, -22 * h, 4 * h * h]])
+    else:  # Timoshenko, interdependent interpolation (Friedman & Kosmatka 1993)
+        G, A = beam.shear_modulus, beam.area
+        factor = EI / beam.EI  # segments scale E I and, with it, the shear stiffness
+        phi = 12 * EI / (beam.kappa * G * A * factor * h * h)
+        k = EI / ((1 + phi) * h**3) * np.array([
+            [12, 6 * h, -12, 6 * h],
+            [6 * h, (4 + phi) * h * h, -6 * h, (2 - phi) * h * h],
+            [-12, -6 * h, 12, -6 * h],
+            [6 * h, (2 - phi) * h * h, -6 * h, (4 + phi) * h * h]])
+        p2 = phi * phi
+        a, b = 70 * p2 + 147 * phi + 78, (35 * p2 + 77 * phi + 44) * h / 4
+        c, d = 35 * p2 + 63 * phi + 27, (35 * p2 + 63 * phi + 26) * h / 4
+        e, f = (7 * p2 + 14 * phi + 8) * h * h / 4, (7 * p2 + 14 * phi + 6) * h * h / 4
+        mt = m * h / (210 * (1 + phi) ** 2) * np.array([[a, b, c, -d], [b, e, d, -f],
+                                                        [c, d, a, -b], [-d, -f, -b, e]])
+        rho_i = m / A * beam.second_moment  # rotary inertia per length, kg m
+        g = (3 - 15 * phi) * h
+        r, s = (10 * p2 + 5 * phi + 4) * h * h, (5 * p2 - 5 * phi - 1) * h * h
+        mr = rho_i / (30 * (1 + phi) ** 2 * h) * np.array([[36, g, -36, g], [g, r, -g, s],
+                                                           [-36, -g, 36, -g], [g, s, -g, r]])
+        mm = mt + mr
+    if lumped:  # HRZ: diagonal scaled so the translational masses sum to m h
+        diag = np.diag(mm)
+        mm = np.diag(diag * (m * h) / (diag[0] + diag[2]))
+    kg = 1 / (30 * h) * np.array([[36, 3 * h, -36, 3 * h],
+                                  [3 * h, 4 * h * h, -3 * h, -h * h],
+                                  [-36, -3 * h, 36, -3 * h],
+                                  [3 * h, -h * h, -3 * h, 4 * h * h]])
+    return k, mm, kg
+
+
+def _mesh(beam, n_elements):
+    """Uniform nodes plus a node at every attachment and segment boundary."""
+    base = np.linspace(0.0, beam.length, n_elements + 1)
+    extra = [a.position for a in beam.attachments]
+    extra += [x for s in beam.segments for x in (s.start, s.end)]
+    nodes = np.unique(np.concatenate([base, extra]))
+    tol = 1e-9 * beam.length
+    keep = np.concatenate([[True], np.diff(nodes) > tol])
+    nodes = nodes[keep]
+    for x in extra:  # snap near-duplicates onto the requested positions
+        nodes[np.argmin(abs(nodes - x))] = x
+    return nodes
+
+
+def assemble(beam, n_elements=40, *, theory="euler", lumped=False):
+    """Finite-element matrices of ``beam`` with at least ``n_elements`` elements.
+
+    Parameters
+    ----------
+    beam : Beam
+    n_elements : int
+        Uniform elements; a node is added at every attachment and segment boundary.
+    theory : {"euler", "timoshenko"}
+        Euler-Bernoulli Hermite cubic elements, or Timoshenko elements with shear
+        deformation and rotary inertia (shear coefficient ``beam.kappa``).
+    lumped : bool
+        HRZ-lumped (diagonal) mass instead of the consistent mass.
+
+    Returns
+    -------
+    FEModel with M, K over the free DOFs (K includes the geometric stiffness of the axial
+    load and every spring; M every point mass and rotary inertia).
+
+    >>> b = Beam(length=1.0, width=0.02, height=0.005, youngs_modulus=70e9, density=2700)
+    >>> fe = assemble(b, 10)
+    >>> fe
+    FEModel(euler, 10 elements, 20 free DOFs, consistent mass)
+    """
+    if theory not in ("euler", "timoshenko"):
+        raise ValueError(f"theory must be 'euler' or 'timoshenko', got {theory!r}")
+    if not isinstance(n_elements, int) or n_elements < 1:
+        raise ValueError(f"n_elements must be a positive integer, got {n_elements!r}")
+    nodes = _mesh(beam, n_elements)
+    n = 2 * len(nodes)
+    K, M = np.zeros((n, n)), np.zeros((n, n))
+    mids = 0.5 * (nodes[:-1] + nodes[1:])
+    for e, (h, xm) in enumerate(zip(np.diff(nodes), mids, strict=True)):
+        sf = mf = 1.0
+        for s in beam.segments:
+            if s.start <= xm <= s.end:
+                sf *= s.stiffness_factor
+                mf *= s.mass_factor
+        k, mm, kg = _element_matrices(h, beam.EI * sf, beam.mass_per_length * mf, theory,
+                                      beam, lumped)
+        idx = slice(2 * e, 2 * e + 4)
+        K[idx, idx] += k + beam.axial_load * kg
+        M[idx, idx] += mm
+    for a in beam.attachments:
+        i = int(np.argmin(abs(nodes - a.position)))
+        K[2 * i, 2 * i] += a.translational
+        K[2 * i + 1, 2 * i + 1] += a.rotational
+        M[2 * i, 2 * i] += a.mass
+        M[2 * i + 1, 2 * i + 1] += a.rotary_inertia
+    fixed = set()
+    for side, i in (("left", 0), ("right", len(nodes) - 1)):
+        kind = getattr(beam, side)
+        if kind in ("clamped", "pinned"):
+            fixed.add(2 * i)
+        if kind in ("clamped", "sliding"):
+            fixed.add(2 * i + 1)
+    free = np.array([d for d in range(n) if d not in fixed])
+    return FEModel(beam, nodes, M[np.ix_(free, free)], K[np.ix_(free, free)], free, theory,
+                   lumped)
+
+
+def fe_modal_data(fe, n_modes, positions, *, source=None):
+    """ModalData of an assembled model: lowest ``n_modes`` elastic modes at ``positions``,
+    shapes scaled to a largest magnitude of 1 (positive)."""
+    from .modal import ModalData, modal_analysis, normalize_shapes
+
+    f, phi = modal_analysis(fe.K, fe.M, n_modes)
+    shapes = normalize_shapes(fe.interpolation(positions) @ phi)
+    return ModalData(f, shapes, positions, source=source or repr(fe))

@@ -1,0 +1,219 @@
+"""Measured modal data in and out: UFF datasets 15 and 55 (through pyuff) and JSON.
+
+UFF as acquisition and modal software write it: dataset 15 (or 2411) gives node numbers
+and coordinates (x along the beam, m); one dataset 55 per mode gives the frequency (Hz)
+in its header and values per node (``r1``..``r3`` translations x, y, z; ``r4``..``r6``
+rotations).  The transverse component is taken (``component``, default 3: z).
+
+JSON (DESIGN.md): ``{"frequencies_hz": [...], "positions": [...], "shapes": [[mode 1 at
+each position], ...]}``; ``shapes`` may be left out (frequency-only data).
+
+Every problem is a :class:`ModalDataError` naming the file.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .modal import ModalData, ModalDataError
+
+__all__ = ["UFF_SUFFIXES", "read_json", "read_modal", "read_uff", "write_json", "write_modal",
+           "write_uff"]
+
+UFF_SUFFIXES = (".uff", ".unv")
+
+
+def read_modal(path, **options):
+    """Read modal data from a UFF (``.uff``, ``.unv``) or JSON (``.json``) file."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix in UFF_SUFFIXES:
+        return read_uff(path, **options)
+    if suffix == ".json":
+        return read_json(path)
+    raise ModalDataError(f"{path}: not a UFF (.uff, .unv) or JSON (.json) file")
+
+
+def write_modal(modal, path):
+    """Write modal data as UFF or JSON by the file's suffix, atomically."""
+    path = Path(path)
+    if path.suffix.lower() in UFF_SUFFIXES:
+        return write_uff(modal, path)
+    if path.suffix.lower() == ".json":
+        return write_json(modal, path)
+    raise ModalDataError(f"{path}: not a UFF (.uff, .unv) or JSON (.json) file name")
+
+
+# -- JSON ---------------------------------------------------------------------------------
+def _numbers(x, where, path, ndim):
+    try:
+        a = np.array(x, dtype=float)
+    except (TypeError, ValueError):
+        raise ModalDataError(f"{path}: '{where}' must be numbers, got {x!r:.80}") from None
+    if a.ndim != ndim:
+        kind = "list" if ndim == 1 else "list of lists"
+        raise ModalDataError(f"{path}: '{where}' must be a {kind} of numbers")
+    return a
+
+
+def read_json(path):
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ModalDataError(f"{path}: cannot read ({exc.strerror})") from None
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise ModalDataError(f"{path}: not valid JSON ({exc})") from None
+    if not isinstance(data, dict) or "frequencies_hz" not in data:
+        raise ModalDataError(f"{path}: expected an object with 'frequencies_hz'")
+    unknown = set(data) - {"frequencies_hz", "positions", "shapes", "damping_ratios"}
+    if unknown:
+        raise ModalDataError(f"{path}: unknown keys {sorted(unknown)}")
+    f = _numbers(data["frequencies_hz"], "frequencies_hz", path, 1)
+    x = _numbers(data["positions"], "positions", path, 1) if "positions" in data else None
+    shapes = None
+    if "shapes" in data:
+        if x is None:
+            raise ModalDataError(f"{path}: 'shapes' given without 'positions'")
+        s = _numbers(data["shapes"], "shapes", path, 2)
+        if s.shape[0] != f.size:
+            raise ModalDataError(f"{path}: {s.shape[0]} shapes for {f.size} frequencies")
+        shapes = s.T
+    z = (_numbers(data["damping_ratios"], "damping_ratios", path, 1)
+         if "damping_ratios" in data else None)
+    return ModalData(f, shapes, x, z, source=str(path))
+
+
+def _atomic_write(path, write):
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_json(modal, path):
+    _atomic_write(path, lambda tmp: Path(tmp).write_text(json.dumps(modal.to_dict(), indent=1)))
+
+
+# -- UFF ----------------------------------------------------------------------------------
+def _sets(path):
+    import pyuff
+
+    if not path.exists():
+        raise ModalDataError(f"{path}: cannot read (no such file)")
+    if path.stat().st_size == 0:
+        raise ModalDataError(f"{path}: empty file")
+    try:
+        uff = pyuff.UFF(str(path))
+        types = list(uff.get_set_types())
+        sets = uff.read_sets() if types else []
+    except Exception as exc:  # noqa: BLE001 - pyuff raises many kinds on foreign files
+        raise ModalDataError(f"{path}: not a readable UFF file ({type(exc).__name__}: "
+                             f"{exc})") from None
+    if not types:
+        raise ModalDataError(f"{path}: no UFF datasets found")
+    return sets if isinstance(sets, list) else [sets]
+
+
+def read_uff(path, *, component=3, positions=None):
+    """Modal data from UFF datasets 55, positions from dataset 15 (or 2411).
+
+    Parameters
+    ----------
+    component : int
+        Which value per node is the beam's transverse deflection: 1, 2, 3 (x, y, z).
+    positions : dict, optional
+        ``{node number: x in m}`` for files without node coordinates.
+    """
+    path = Path(path)
+    sets = _sets(path)
+    coords = {}
+    for s in sets:
+        if s.get("type") in (15, 2411):
+            for n, x in zip(np.asarray(s["node_nums"]).astype(int), np.asarray(s["x"], float),
+                            strict=True):
+                coords[int(n)] = float(x)
+    if positions is not None:
+        coords = {int(k): float(v) for k, v in positions.items()}
+    modes = [s for s in sets if s.get("type") == 55]
+    if not modes:
+        raise ModalDataError(f"{path}: no dataset 55 (mode shapes) in the file")
+    if not 1 <= component <= 6:
+        raise ModalDataError(f"{path}: component must be 1..6, got {component}")
+    freqs, damping, columns, nodes0 = [], [], [], None
+    for i, s in enumerate(modes, 1):
+        key = f"r{component}"
+        if key not in s:
+            raise ModalDataError(f"{path}: dataset 55 #{i} has {s.get('n_data_per_node')} "
+                                 f"values per node, no component {component}")
+        nodes = tuple(int(n) for n in np.asarray(s["node_nums"]).astype(int))
+        if nodes0 is None:
+            nodes0 = nodes
+        elif set(nodes) != set(nodes0):
+            raise ModalDataError(f"{path}: dataset 55 #{i} has other nodes than #1")
+        values = dict(zip(nodes, np.asarray(s[key]), strict=True))
+        if s.get("analysis_type") == 3 and "eig" in s:  # complex eigenvalue modes
+            lam = complex(s["eig"])
+            freqs.append(abs(lam) / (2 * math.pi))
+            damping.append(-lam.real / abs(lam) if abs(lam) else 0.0)
+            col = np.array([values[n] for n in nodes0], dtype=complex)
+            k = np.argmax(abs(col))  # rotate to real: the largest entry's phase to 0
+            col = (col * np.exp(-1j * np.angle(col[k]))).real
+        else:
+            freqs.append(float(s.get("freq", float("nan"))))
+            damping.append(float(s.get("modal_damp_vis", 0.0) or 0.0))
+            col = np.real(np.array([values[n] for n in nodes0]))
+        columns.append(col)
+    missing = [n for n in nodes0 if n not in coords]
+    if missing:
+        raise ModalDataError(f"{path}: node(s) {missing[:8]} have no coordinates (dataset 15 "
+                             f"missing or incomplete; or pass positions={{node: x}})")
+    x = np.array([coords[n] for n in nodes0])
+    order = np.argsort(x, kind="stable")
+    shapes = np.column_stack(columns)[order]
+    z = np.array(damping)
+    return ModalData(np.array(freqs), shapes, x[order], z if np.any(z > 0) else None,
+                     source=str(path))
+
+
+def write_uff(modal, path, *, node_numbers=None):
+    """Write datasets 15 (nodes on the x axis) and 55 (one per mode, deflection as z)."""
+    import pyuff
+
+    if modal.shapes is None or modal.positions is None:
+        raise ModalDataError(f"{path}: UFF needs mode shapes and positions; write JSON for "
+                             f"frequency-only data")
+    nodes = (np.arange(1, modal.positions.size + 1) if node_numbers is None
+             else np.asarray(node_numbers, dtype=int))
+    zeros = np.zeros(nodes.size)
+    sets = [pyuff.prepare_15(node_nums=nodes, def_cs=np.ones(nodes.size, int),
+                             disp_cs=np.ones(nodes.size, int), color=np.ones(nodes.size, int),
+                             x=modal.positions, y=zeros, z=zeros, return_full_dict=True)]
+    for j in range(modal.n_modes):
+        damp = 0.0 if modal.damping_ratios is None else float(modal.damping_ratios[j])
+        ds = pyuff.prepare_55(
+            id1="tvsid modal data", id2=modal.source[:80], id3="NONE", id4="NONE", id5="NONE",
+            model_type=1, analysis_type=2, data_ch=2, spec_data_type=8, data_type=2,
+            n_data_per_node=3, r1=zeros, r2=zeros, r3=modal.shapes[:, j], load_case=1,
+            mode_n=j + 1, freq=float(modal.frequencies_hz[j]), modal_m=0.0,
+            modal_damp_vis=damp, modal_damp_his=0.0, node_nums=nodes,
+            return_full_dict=True)
+        for key in ("r4", "r5", "r6"):  # pyuff writes 6 values per node if these exist
+            ds.pop(key, None)
+        sets.append(ds)
+
+    def write(tmp):
+        pyuff.UFF(tmp).write_sets(sets, mode="overwrite")
+
+    _atomic_write(path, write)

@@ -1,0 +1,265 @@
+"""Modal data and modal analysis: eigensolutions, mode shapes at sensors, MAC, COMAC, noise.
+
+Glossary: f in Hz, omega in rad/s; ``shapes`` is (n_sensors, n_modes); ``positions`` are
+sensor positions in m from the left end; MAC in [0, 1].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+from scipy.optimize import linear_sum_assignment
+
+__all__ = [
+    "ModalData",
+    "ModalDataError",
+    "comac",
+    "corrupt",
+    "mac",
+    "modal_analysis",
+    "normalize_shapes",
+    "pair_modes",
+]
+
+
+class ModalDataError(ValueError):
+    """Modal data that cannot be used; the message names the source and the problem."""
+
+
+def _frozen(a):
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+def normalize_shapes(shapes):
+    """Scale each column to a largest magnitude of 1, that entry positive."""
+    shapes = np.asarray(shapes, dtype=float)
+    if shapes.size == 0:
+        return shapes.copy()
+    idx = np.argmax(abs(shapes), axis=0)
+    peak = shapes[idx, np.arange(shapes.shape[1])]
+    peak = np.where(peak == 0, 1.0, peak)
+    return shapes / peak
+
+
+@dataclass(frozen=True, repr=False, eq=False)
+class ModalData:
+    """Natural frequencies (Hz), optional mode shapes at sensor positions, optional damping.
+
+    Immutable: arrays are read-only copies; operations return new objects.
+
+    >>> md = ModalData([2.7, 16.9], shapes=[[0.0, 0.0], [0.5, -0.8], [1.0, 1.0]],
+    ...                positions=[0.0, 0.6, 1.2])
+    >>> md
+    ModalData(2 modes 2.7-16.9 Hz, 3 sensors at 0-1.2 m)
+    """
+
+    frequencies_hz: np.ndarray
+    shapes: np.ndarray | None = None
+    positions: np.ndarray | None = None
+    damping_ratios: np.ndarray | None = None
+    source: str = "<data>"
+
+    def __post_init__(self):
+        src = self.source
+        f = np.asarray(self.frequencies_hz, dtype=float).ravel()
+        if f.size == 0:
+            raise ModalDataError(f"{src}: no modes (no frequencies)")
+        if not np.all(np.isfinite(f)):
+            raise ModalDataError(f"{src}: frequencies must be finite, got {f.tolist()}")
+        if np.any(f <= 0):
+            raise ModalDataError(f"{src}: frequencies must be positive (Hz), got {f.tolist()}")
+        if np.any(np.diff(f) < 0):
+            raise ModalDataError(f"{src}: frequencies must be sorted ascending, got {f.tolist()}")
+        object.__setattr__(self, "frequencies_hz", _frozen(f))
+        if self.positions is not None:
+            x = np.asarray(self.positions, dtype=float).ravel()
+            if not np.all(np.isfinite(x)):
+                raise ModalDataError(f"{src}: sensor positions must be finite")
+            object.__setattr__(self, "positions", _frozen(x))
+        if self.shapes is not None:
+            s = np.asarray(self.shapes, dtype=float)
+            if s.ndim != 2 or s.shape[1] != f.size:
+                raise ModalDataError(f"{src}: shapes must be (sensors, {f.size} modes), got "
+                                     f"shape {s.shape}")
+            if not np.all(np.isfinite(s)):
+                raise ModalDataError(f"{src}: mode shapes hold NaN or infinite values")
+            if self.positions is not None and self.positions.size != s.shape[0]:
+                raise ModalDataError(f"{src}: {s.shape[0]} shape rows but "
+                                     f"{self.positions.size} positions")
+            object.__setattr__(self, "shapes", _frozen(s))
+        if self.damping_ratios is not None:
+            z = np.asarray(self.damping_ratios, dtype=float).ravel()
+            if z.size != f.size or not np.all(np.isfinite(z)) or np.any(z < 0):
+                raise ModalDataError(f"{src}: damping ratios must be {f.size} finite values "
+                                     f">= 0, got {z.tolist()}")
+            object.__setattr__(self, "damping_ratios", _frozen(z))
+
+    @property
+    def n_modes(self):
+        return self.frequencies_hz.size
+
+    @property
+    def omega(self):
+        """Circular frequencies, rad/s."""
+        return 2 * np.pi * self.frequencies_hz
+
+    def __repr__(self):
+        f = self.frequencies_hz
+        text = f"ModalData({f.size} mode{'s' * (f.size > 1)} {f[0]:.4g}"
+        text += f"-{f[-1]:.4g} Hz" if f.size > 1 else " Hz"
+        if self.shapes is not None:
+            text += f", {self.shapes.shape[0]} sensors"
+            if self.positions is not None:
+                text += f" at {self.positions.min():.4g}-{self.positions.max():.4g} m"
+        else:
+            text += ", frequencies only"
+        if self.damping_ratios is not None:
+            text += ", damped"
+        return text + ")"
+
+    def __eq__(self, other):
+        if not isinstance(other, ModalData):
+            return NotImplemented
+        def same(a, b):
+            return (a is None and b is None) or (
+                a is not None and b is not None and a.shape == b.shape and np.array_equal(a, b))
+        return all(same(getattr(self, k), getattr(other, k)) for k in
+                   ("frequencies_hz", "shapes", "positions", "damping_ratios"))
+
+    def normalized(self):
+        """Shapes scaled to a largest magnitude of 1 (that entry positive)."""
+        if self.shapes is None:
+            return self
+        return self._with(shapes=normalize_shapes(self.shapes))
+
+    def first(self, n):
+        """The lowest ``n`` modes."""
+        if not 1 <= n <= self.n_modes:
+            raise ModalDataError(f"{self.source}: asked for {n} modes, have {self.n_modes}")
+        return self.select(range(n))
+
+    def select(self, modes):
+        """The modes with the given indices (kept in ascending frequency)."""
+        idx = np.sort(np.asarray(list(modes), dtype=int))
+        return self._with(
+            frequencies_hz=self.frequencies_hz[idx],
+            shapes=None if self.shapes is None else self.shapes[:, idx],
+            damping_ratios=None if self.damping_ratios is None else self.damping_ratios[idx])
+
+    def without_shapes(self):
+        return self._with(shapes=None)
+
+    def _with(self, **changes):
+        fields = {k: getattr(self, k) for k in
+                  ("frequencies_hz", "shapes", "positions", "damping_ratios", "source")}
+        return ModalData(**(fields | changes))
+
+    def to_dict(self):
+        """The JSON form of DESIGN.md."""
+        out = {"frequencies_hz": self.frequencies_hz.tolist()}
+        if self.positions is not None:
+            out["positions"] = self.positions.tolist()
+        if self.shapes is not None:
+            out["shapes"] = self.shapes.T.tolist()  # one list per mode
+        if self.damping_ratios is not None:
+            out["damping_ratios"] = self.damping_ratios.tolist()
+        return out
+
+
+def modal_analysis(K, M, n_modes=None, *, skip_rigid=True, rigid_tol_hz=1e-2):
+    """Natural frequencies (Hz) and mass-normalised modes of (K, M) by scipy.linalg.eigh.
+
+    Rigid-body modes (below ``rigid_tol_hz``; round-off puts them near 1e-3 Hz, not at 0)
+    are dropped when ``skip_rigid``.
+
+    >>> f, phi = modal_analysis(np.array([[200.0, -100.0], [-100.0, 100.0]]), np.eye(2))
+    >>> np.round(f, 4)
+    array([0.9836, 2.5752])
+    """
+    K, M = np.asarray(K, dtype=float), np.asarray(M, dtype=float)
+    n = K.shape[0]
+    want = n if n_modes is None else min(n, n_modes + (2 if skip_rigid else 0))
+    lam, phi = scipy.linalg.eigh(K, M, subset_by_index=[0, want - 1])
+    if lam[0] < -1e-8 * max(abs(lam[-1]), 1.0):
+        raise ValueError(f"K is not positive semi-definite (eigenvalue {lam[0]:.4g}): an axial "
+                         f"compression beyond the buckling load, or a negative stiffness")
+    f = np.sqrt(np.clip(lam, 0.0, None)) / (2 * np.pi)
+    if skip_rigid:
+        keep = f > rigid_tol_hz
+        f, phi = f[keep], phi[:, keep]
+    if n_modes is not None:
+        f, phi = f[:n_modes], phi[:, :n_modes]
+    return f, phi
+
+
+def mac(a, b):
+    """Modal assurance criterion matrix: MAC[i, j] of column i of ``a`` and j of ``b``.
+
+    The paper's mode-shape correlation e_m of eq. (29).
+
+    >>> float(mac([[1.0], [2.0]], [[2.0], [4.0]])[0, 0])
+    1.0
+    """
+    a, b = np.atleast_2d(np.asarray(a, dtype=complex)), np.atleast_2d(np.asarray(b, dtype=complex))
+    if a.shape[0] != b.shape[0]:
+        raise ValueError(f"MAC needs shapes at the same sensors: {a.shape[0]} vs {b.shape[0]}")
+    num = abs(a.conj().T @ b) ** 2
+    den = np.outer(np.sum(abs(a) ** 2, axis=0), np.sum(abs(b) ** 2, axis=0))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out = np.where(den > 0, num / np.where(den > 0, den, 1), 0.0)
+    return out.real
+
+
+def pair_modes(measured, model, *, min_mac=0.0):
+    """Pair measured modes with model modes by MAC (Hungarian assignment, not by index).
+
+    Returns a list of ``(i_measured, j_model, mac)`` sorted by ``i_measured``; pairs whose
+    MAC is below ``min_mac`` are left out.
+    """
+    m = mac(measured, model)
+    rows, cols = linear_sum_assignment(-m)
+    return [(int(i), int(j), float(m[i, j])) for i, j in sorted(zip(rows, cols, strict=True))
+            if m[i, j] >= min_mac]
+
+
+def comac(a, b):
+    """Coordinate MAC per sensor of paired shape matrices ``a`` and ``b`` (same columns):
+    ``(sum_j |a_ij b_ij|)^2 / (sum_j a_ij^2 sum_j b_ij^2)`` (Lieven & Ewins, 1988)."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if a.shape != b.shape:
+        raise ValueError(f"COMAC needs paired shapes of one size: {a.shape} vs {b.shape}")
+    num = np.sum(abs(a * b), axis=1) ** 2
+    den = np.sum(a * a, axis=1) * np.sum(b * b, axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(den > 0, num / np.where(den > 0, den, 1), 1.0)
+
+
+def corrupt(modal, percent=10.0, *, shape_percent=None, seed=None, distribution="uniform"):
+    """The paper's noise: frequencies and mode shapes corrupted by ``percent`` noise.
+
+    Each frequency is multiplied by ``1 + p u`` and each shape entry gets ``p u`` times
+    its mode's largest magnitude added, with ``p = percent / 100`` and ``u`` drawn
+    independently, uniform on [-1, 1] (or standard normal with
+    ``distribution="normal"``).  ``shape_percent`` defaults to ``percent``.  Modes are
+    re-sorted by frequency should noise swap two.
+    """
+    rng = np.random.default_rng(seed)
+    draw = {"uniform": lambda size: rng.uniform(-1, 1, size),
+            "normal": lambda size: rng.standard_normal(size)}
+    if distribution not in draw:
+        raise ValueError(f"distribution must be 'uniform' or 'normal', got {distribution!r}")
+    p = percent / 100
+    ps = p if shape_percent is None else shape_percent / 100
+    f = modal.frequencies_hz * (1 + p * draw[distribution](modal.n_modes))
+    shapes = None
+    if modal.shapes is not None:
+        peak = np.max(abs(modal.shapes), axis=0)
+        shapes = modal.shapes + ps * peak * draw[distribution](modal.shapes.shape)
+    order = np.argsort(f, kind="stable")
+    return ModalData(f[order], None if shapes is None else shapes[:, order], modal.positions,
+                     None if modal.damping_ratios is None else modal.damping_ratios[order],
+                     source=f"{modal.source} + {percent:g}% noise")

@@ -1,0 +1,100 @@
+"""ModalData, modal analysis, MAC / pairing / COMAC, the paper's noise, spring-mass systems."""
+
+import numpy as np
+import pytest
+
+from models.modal import (
+    ModalData,
+    ModalDataError,
+    comac,
+    corrupt,
+    mac,
+    modal_analysis,
+    pair_modes,
+)
+from models.spring_mass import appendix_space, chain_matrices, spring_mass_space
+
+
+def sample():
+    x = np.linspace(0, 1, 5)
+    shapes = np.column_stack([np.sin(np.pi * x * j) + 0.01 for j in (1, 2, 3)])
+    return ModalData([2.0, 8.0, 18.0], shapes, x, source="sample")
+
+
+def test_modal_data_is_immutable_and_readable():
+    md = sample()
+    assert repr(md) == "ModalData(3 modes 2-18 Hz, 5 sensors at 0-1 m)"
+    with pytest.raises(ValueError):
+        md.frequencies_hz[0] = 1.0
+    with pytest.raises(AttributeError):
+        md.shapes = None
+    assert md.first(2).n_modes == 2 and md.select([2, 0]).frequencies_hz.tolist() == [2.0, 18.0]
+    assert repr(md.without_shapes()) == "ModalData(3 modes 2-18 Hz, frequencies only)"
+    assert md.normalized().shapes.max(axis=0) == pytest.approx(np.ones(3))
+    assert ModalData(**{k: v for k, v in md.to_dict().items() if k != "shapes"}) == \
+        md.without_shapes()
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"frequencies_hz": []}, "no modes"),
+    ({"frequencies_hz": [1.0, np.nan]}, "finite"),
+    ({"frequencies_hz": [0.0, 2.0]}, "positive"),
+    ({"frequencies_hz": [3.0, 2.0]}, "sorted"),
+    ({"frequencies_hz": [1.0, 2.0], "shapes": [[1.0, 2.0, 3.0]]}, "shapes must be"),
+    ({"frequencies_hz": [1.0], "shapes": [[np.inf]]}, "NaN or infinite"),
+    ({"frequencies_hz": [1.0], "shapes": [[1.0], [2.0]], "positions": [0.0]}, "2 shape rows"),
+    ({"frequencies_hz": [1.0], "damping_ratios": [-0.1]}, "damping"),
+])
+def test_bad_modal_data_names_the_problem(kwargs, message):
+    with pytest.raises(ModalDataError, match=f"bad.json: .*{message}"):
+        ModalData(**kwargs, source="bad.json")
+
+
+def test_mac_pairing_and_comac():
+    md = sample()
+    m = mac(md.shapes, md.shapes)
+    assert np.diag(m) == pytest.approx(np.ones(3))
+    assert np.all(m <= 1 + 1e-12) and np.all(m >= 0)
+    assert mac(md.shapes, -3 * md.shapes) == pytest.approx(m)  # scale and sign free
+    swapped = md.shapes[:, [1, 0, 2]]
+    assert [(i, j) for i, j, _ in pair_modes(swapped, md.shapes)] == [(0, 1), (1, 0), (2, 2)]
+    assert comac(md.shapes, md.shapes) == pytest.approx(np.ones(5))
+    bad = md.shapes.copy()
+    bad[2] = bad[2, [1, 2, 0]]  # one sensor's channels mixed up between modes
+    c = comac(md.shapes, bad)
+    assert np.argmin(c) == 2 and c[2] < c.max()
+
+
+def test_noise_is_seeded_bounded_and_scaled():
+    md = sample()
+    a, b = corrupt(md, 10, seed=3), corrupt(md, 10, seed=3)
+    assert a == b and a != corrupt(md, 10, seed=4)
+    rel = a.frequencies_hz / md.frequencies_hz - 1
+    assert np.all(abs(rel) <= 0.1) and np.std(rel) > 0
+    dev = abs(a.shapes - md.shapes) / abs(md.shapes).max(axis=0)
+    assert np.all(dev <= 0.1 + 1e-12) and dev.max() > 0.02
+    f = np.geomspace(1.0, 1e100, 300)  # far apart: noise cannot reorder them
+    big = corrupt(ModalData(f), 10, seed=0, distribution="normal")
+    assert np.std(big.frequencies_hz / f - 1) == pytest.approx(0.1, rel=0.2)
+
+
+def test_modal_analysis_of_a_chain_matches_its_closed_form():
+    for n in (1, 3, 8):
+        K, M = chain_matrices(n, mass=2.0, stiffness=50.0)
+        f, phi = modal_analysis(K, M)
+        j = np.arange(1, n + 1)
+        # fixed-free chain: omega_j = 2 sqrt(k/m) sin((2j - 1) pi / (2 (2n + 1)))
+        exact = 2 * np.sqrt(50.0 / 2.0) * np.sin((2 * j - 1) * np.pi / (2 * (2 * n + 1)))
+        assert 2 * np.pi * f == pytest.approx(exact, rel=1e-10)
+        assert phi.T @ M @ phi == pytest.approx(np.eye(n), abs=1e-10)  # mass-normalised
+
+
+def test_spring_mass_spaces_of_figs_2_3_5b_and_a1():
+    kb = spring_mass_space()
+    assert kb["one_spring_m4"].get("omega") ** 2 == pytest.approx(100.0 / 2.0)  # eq. (12)
+    assert kb["two_springs"].get("omega") ** 2 == pytest.approx(200.0)
+    a1 = appendix_space()
+    w2 = {f.name: f.get("omega2") for f in a1 if f.name.count("_") >= 3}
+    assert w2 == pytest.approx({"a1_one_spring_m1": 100.0, "a1_one_spring_m4": 50.0,
+                                "a1_two_springs_m4": 100.0, "a1_two_springs_w150": 150.0})
+    assert (a1["a1_one_spring"].get("sum_k"), a1["a1_two_springs"].get("sum_k")) == (100.0, 200.0)
