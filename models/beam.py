@@ -15,6 +15,7 @@ End conditions: ``clamped`` (w = theta = 0), ``pinned`` (w = 0), ``sliding`` (th
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -327,23 +328,33 @@ def assemble(beam, n_elements=40, *, theory="euler", lumped=False):
     """
     if theory not in ("euler", "timoshenko"):
         raise ValueError(f"theory must be 'euler' or 'timoshenko', got {theory!r}")
-    if not isinstance(n_elements, int) or n_elements < 1:
+    if not isinstance(n_elements, numbers.Integral) or n_elements < 1:
         raise ValueError(f"n_elements must be a positive integer, got {n_elements!r}")
+    n_elements = int(n_elements)
     nodes = _mesh(beam, n_elements)
     n = 2 * len(nodes)
     K, M = np.zeros((n, n)), np.zeros((n, n))
+    lengths = np.diff(nodes)
     mids = 0.5 * (nodes[:-1] + nodes[1:])
-    for e, (h, xm) in enumerate(zip(np.diff(nodes), mids, strict=True)):
-        sf = mf = 1.0
-        for s in beam.segments:
-            if s.start <= xm <= s.end:
-                sf *= s.stiffness_factor
-                mf *= s.mass_factor
-        k, mm, kg = _element_matrices(h, beam.EI * sf, beam.mass_per_length * mf, theory,
-                                      beam, lumped)
-        idx = slice(2 * e, 2 * e + 4)
-        K[idx, idx] += k + beam.axial_load * kg
-        M[idx, idx] += mm
+    sf, mf = np.ones(lengths.size), np.ones(lengths.size)
+    for s in beam.segments:
+        inside = (mids >= s.start) & (mids <= s.end)
+        sf[inside] *= s.stiffness_factor
+        mf[inside] *= s.mass_factor
+    # element matrices by (length, factors): a uniform mesh needs one or two
+    keys = np.round(np.column_stack([lengths / beam.length, sf, mf]), 12)
+    unique, which = np.unique(keys, axis=0, return_inverse=True)
+    ke, me = np.empty((len(unique), 4, 4)), np.empty((len(unique), 4, 4))
+    for u, (h_rel, s_u, m_u) in enumerate(unique):
+        k, mm, kg = _element_matrices(h_rel * beam.length, beam.EI * s_u,
+                                      beam.mass_per_length * m_u, theory, beam, lumped)
+        ke[u], me[u] = k + beam.axial_load * kg, mm
+    dofs = 2 * np.arange(lengths.size)[:, None] + np.arange(4)  # (elements, 4)
+    rows = np.repeat(dofs, 4, axis=1).ravel()
+    cols = np.tile(dofs, 4).ravel()
+    flat = rows * n + cols  # scatter-add of the element blocks in one pass each
+    K += np.bincount(flat, ke[which.ravel()].ravel(), minlength=n * n).reshape(n, n)
+    M += np.bincount(flat, me[which.ravel()].ravel(), minlength=n * n).reshape(n, n)
     for a in beam.attachments:
         i = int(np.argmin(abs(nodes - a.position)))
         K[2 * i, 2 * i] += a.translational
@@ -357,7 +368,7 @@ def assemble(beam, n_elements=40, *, theory="euler", lumped=False):
             fixed.add(2 * i)
         if kind in ("clamped", "sliding"):
             fixed.add(2 * i + 1)
-    free = np.array([d for d in range(n) if d not in fixed])
+    free = np.setdiff1d(np.arange(n), sorted(fixed))
     return FEModel(beam, nodes, M[np.ix_(free, free)], K[np.ix_(free, free)], free, theory,
                    lumped)
 

@@ -18,7 +18,6 @@ PLANNED = {
     "gap": ("diagnose the sim-to-real gap of a nominal beam model", 6),
     "gap-bench": ("the blind withheld-effect suite of the gap diagnosis", 6),
     "modes": ("extract modal data from measured FRFs (UFF 58)", 7),
-    "paper": ("reproduce the paper's tables and figures", 3),
     "bench": ("the performance report", 8),
 }
 
@@ -32,6 +31,21 @@ def _demo(args):
 
     result = run_demo()
     print(json.dumps(result, indent=1) if args.json else format_demo(result))
+    return 0
+
+
+PAPER = {"fig8": "first frequencies and cantilever mode of Fig. 8"}
+PAPER_PLANNED = {"search": 4, "fig10": 5}
+
+
+def _paper(args):
+    from .paper import fig8, format_fig8
+
+    if args.item in PAPER_PLANNED:
+        raise UsageError(f"'tvsid paper {args.item}' is not available in this version yet "
+                         f"(planned: issue {PAPER_PLANNED[args.item]})")
+    result = fig8()
+    print(json.dumps(result, indent=1) if args.json else format_fig8(result))
     return 0
 
 
@@ -52,6 +66,11 @@ def build_parser():
     demo = sub.add_parser("demo", help="run the paper's scenario end to end with no input")
     demo.add_argument("--json", action="store_true", help="print JSON on stdout")
     demo.set_defaults(run=_demo)
+    paper = sub.add_parser("paper", help="reproduce the paper's tables and figures")
+    paper.add_argument("item", choices=[*PAPER, *PAPER_PLANNED],
+                       help="fig8: " + PAPER["fig8"])
+    paper.add_argument("--json", action="store_true", help="print JSON on stdout")
+    paper.set_defaults(run=_paper)
     for name, (text, issue) in PLANNED.items():
         p = sub.add_parser(name, help=f"{text} (not yet available)")
         p.add_argument("--json", action="store_true", help="print JSON on stdout")
@@ -62,7 +81,7 @@ def build_parser():
 def main(argv=None):
     parser = build_parser()
     args, extra = parser.parse_known_args(argv)
-    if extra and args.command == "demo":
+    if extra and args.command in ("demo", "paper"):
         parser.error(f"unrecognized arguments: {' '.join(extra)}")
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         stream=sys.stderr, format="%(levelname)s %(name)s: %(message)s")

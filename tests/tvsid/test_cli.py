@@ -47,3 +47,17 @@ def test_unknown_arguments_exit_2():
     run = subprocess.run([sys.executable, "-m", "tvsid", "demo", "--bogus"],
                          capture_output=True, text=True)
     assert run.returncode == 2 and "Traceback" not in run.stderr
+
+
+def test_paper_fig8_json(capsys):
+    assert main(["paper", "fig8", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert {r["model"] for r in data["frequencies"]} == {
+        "cantilever", "supported", "clamped_supported"}
+    assert all(abs(r["relative_difference"]) < 0.01 for r in data["frequencies"])
+    assert all(abs(r["paper"] - r["computed"]) < 0.002 for r in data["cantilever_mode_1"])
+
+
+def test_paper_fig8_text(capsys):
+    assert main(["paper", "fig8"]) == 0
+    assert "2.6996" in capsys.readouterr().out
