@@ -144,3 +144,26 @@ def test_compression_beyond_buckling_is_an_error(strip):
     fe = assemble(b, 20)
     with pytest.raises(ValueError, match="buckling"):
         modal_analysis(fe.K, fe.M, 3)
+
+
+def test_transfer_matrices_agree_with_the_frequency_determinant(strip):
+    from models.transfer import transfer_frequencies
+
+    for b in _cases(strip).values():
+        assert transfer_frequencies(b, 5) == pytest.approx(frequencies(b, 5), rel=1e-9)
+
+
+def test_fe_converges_to_the_transfer_solution_of_stepped_beams(strip):
+    from models.transfer import transfer_frequencies, transfer_modal_data
+
+    stepped = [strip.with_ends("pinned", "pinned").with_mass(0.3, 0.1),
+               strip.with_segment(0.2, 0.4, 0.5),
+               strip.with_mass(0.5, 0.05, 1e-4).with_spring(0.7, 1e3, 5.0)
+               .with_segment(0.6, 0.9, 0.7, 1.2)]
+    x = np.linspace(0, strip.length, 9)
+    for b in stepped:
+        fe = assemble(b, MESH)
+        assert modal_analysis(fe.K, fe.M, 5)[0] == pytest.approx(transfer_frequencies(b, 5),
+                                                                 rel=1e-3)
+        m = mac(transfer_modal_data(b, 5, x).shapes, fe_modal_data(fe, 5, x).shapes)
+        assert np.diag(m) == pytest.approx(np.ones(5), abs=1e-4)
