@@ -210,7 +210,9 @@ def beam_space(*, n_modes=5, n_elements=40, beam=None):
     root = kb.create("structure", slots=common | {
         "sensor_fractions": list(SENSOR_FRACTIONS), "n_modes": n_modes,
         "n_elements": n_elements, "added_mass": 0.0, "mass_position_fraction": 1.0,
-        "right_spring": 0.0, "in_space": True})
+        "right_spring": 0.0, "in_space": True,
+        # the distinguishing parameters v1, v2 of the discrimination net, in search order
+        "net_parameters": [["left", "right"], ["added_mass"]]})
     root.define("beam", if_needed=beam_demon)
     root.define("response", if_needed=response_demon)
     root.define_method("fe_model", fe_model_method)

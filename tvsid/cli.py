@@ -13,7 +13,6 @@ log = logging.getLogger("tvsid")
 
 # subcommands that later issues fill: name -> (help, issue that builds it)
 PLANNED = {
-    "identify": ("identify the model and parameters of one measurement", 4),
     "track": ("follow a structure through a sequence of measurements", 5),
     "gap": ("diagnose the sim-to-real gap of a nominal beam model", 6),
     "gap-bench": ("the blind withheld-effect suite of the gap diagnosis", 6),
@@ -34,18 +33,51 @@ def _demo(args):
     return 0
 
 
-PAPER = {"fig8": "first frequencies and cantilever mode of Fig. 8"}
-PAPER_PLANNED = {"search": 4, "fig10": 5}
+PAPER = {"fig8": "first frequencies and cantilever mode of Fig. 8",
+         "search": "Fig. 8's identification runs with 10% noise, per strategy"}
+PAPER_PLANNED = {"fig10": 5}
 
 
 def _paper(args):
-    from .paper import fig8, format_fig8
+    from . import paper
 
     if args.item in PAPER_PLANNED:
         raise UsageError(f"'tvsid paper {args.item}' is not available in this version yet "
                          f"(planned: issue {PAPER_PLANNED[args.item]})")
-    result = fig8()
-    print(json.dumps(result, indent=1) if args.json else format_fig8(result))
+    if args.item == "fig8":
+        result, text = paper.fig8(), paper.format_fig8
+    else:
+        result, text = paper.search_runs(trials=args.trials), paper.format_search
+    print(json.dumps(result, indent=1) if args.json else text(result))
+    return 0
+
+
+def _read_measured(path):
+    from models.io import read_modal
+
+    return read_modal(path)
+
+
+def _identify(args):
+    from .identify import identify_model
+
+    measured = _read_measured(args.measured)
+    out = identify_model(measured, args.space, strategy=args.strategy,
+                         threshold=args.threshold)
+    public = {k: v for k, v in out.items() if k not in ("result", "kb")}
+    if args.json:
+        print(json.dumps(public, indent=1))
+        return 0
+    added = out["added_mass"]
+    mass = ("none" if added is None else f"{added['mass']:.4g} kg at "
+            + ("an unknown position" if added["position"] is None
+               else f"{added['position']:.4g} m"))
+    note = "" if out["exact"] else f"  (best, not exact: J above {out['threshold']:g})"
+    print(f"model:       {out['model']}{note}")
+    print(f"boundary:    left {out['boundary']['left']}, right {out['boundary']['right']}")
+    print(f"added mass:  {mass}")
+    print(f"J = {out['J']:.4g} after {out['evaluations']} model evaluations "
+          f"({out['strategy']}); path: {' > '.join(out['path'])}")
     return 0
 
 
@@ -68,9 +100,21 @@ def build_parser():
     demo.set_defaults(run=_demo)
     paper = sub.add_parser("paper", help="reproduce the paper's tables and figures")
     paper.add_argument("item", choices=[*PAPER, *PAPER_PLANNED],
-                       help="fig8: " + PAPER["fig8"])
+                       help="; ".join(f"{k}: {v}" for k, v in PAPER.items()))
     paper.add_argument("--json", action="store_true", help="print JSON on stdout")
     paper.set_defaults(run=_paper)
+    paper.add_argument("--trials", type=int, default=100,
+                       help="trials per structure for 'search' (default 100)")
+    ident = sub.add_parser("identify", help="identify the model of one measurement")
+    ident.add_argument("--space", default="beam",
+                       help="'beam' (the paper's Fig. 7 space) or a knowledge-base file")
+    ident.add_argument("--measured", required=True, help="modal data: .uff/.unv or .json")
+    ident.add_argument("--strategy", default="best-first",
+                       choices=["best-first", "hill-climb", "exhaustive"])
+    ident.add_argument("--threshold", type=float, default=None,
+                       help="J at or below which a model is taken as exact (default 0.2)")
+    ident.add_argument("--json", action="store_true", help="print JSON on stdout")
+    ident.set_defaults(run=_identify)
     for name, (text, issue) in PLANNED.items():
         p = sub.add_parser(name, help=f"{text} (not yet available)")
         p.add_argument("--json", action="store_true", help="print JSON on stdout")
@@ -81,13 +125,18 @@ def build_parser():
 def main(argv=None):
     parser = build_parser()
     args, extra = parser.parse_known_args(argv)
-    if extra and args.command in ("demo", "paper"):
+    if extra and args.command not in PLANNED:
         parser.error(f"unrecognized arguments: {' '.join(extra)}")
+    if getattr(args, "threshold", 0) is None:
+        from .identify import DEFAULT_THRESHOLD
+
+        args.threshold = DEFAULT_THRESHOLD
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         stream=sys.stderr, format="%(levelname)s %(name)s: %(message)s")
     try:
         return args.run(args)
-    except (UsageError, FrameError, OSError) as exc:
+    except (UsageError, FrameError, OSError, ValueError) as exc:
+        # ModalDataError and KnowledgeBaseError are ValueErrors: bad input, one line
         print(f"tvsid {args.command}: {exc}", file=sys.stderr)
         return 2
 

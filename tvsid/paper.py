@@ -1,8 +1,11 @@
 """Reproductions of the paper's tables and figures (``tvsid paper ...``)."""
 
+import numpy as np
+
+from models.modal import corrupt
 from models.space import FIG8, SENSOR_FRACTIONS, beam_space
 
-__all__ = ["fig8", "format_fig8"]
+__all__ = ["fig8", "format_fig8", "format_search", "search_runs"]
 
 
 def fig8():
@@ -34,4 +37,66 @@ def format_fig8(result):
     out += ["", "first cantilever mode", f"{'x/L':>7} {'paper':>7} {'tvsid':>7}"]
     for r in result["cantilever_mode_1"]:
         out.append(f"{r['x_over_L']:>7.4f} {r['paper']:>7.4f} {r['computed']:>7.4f}")
+    return "\n".join(out)
+
+
+PAPER_MODELS = ("cantilever", "cantilever_tip_mass", "supported", "supported_added_mass",
+                "clamped_supported")
+OUTSIDE = "clamped_spring_supported"
+
+
+def search_runs(trials=100, noise_percent=10.0, seed=0, strategies=None):
+    """Fig. 8's runs: each model's measured response (exact transfer-matrix solution, not
+    the models' own closed forms or FE) corrupted with ``noise_percent`` noise, ``trials``
+    seeded trials each, identified by each strategy; ClSpring (outside R) too.
+
+    Returns rows per (true structure, strategy): correct fraction, evaluations C (min,
+    mean, max), J (median, max), the models returned and how often ``exact`` was met.
+    """
+    from models.transfer import transfer_modal_data
+    from search.net import discrimination_net
+    from search.objectives import modal_objective
+
+    from .identify import DEFAULT_THRESHOLD, STRATEGIES
+
+    strategies = strategies or list(STRATEGIES)
+    kb = beam_space()
+    root = kb["structure"]
+    net = discrimination_net(kb, [tuple(p) for p in root.get("net_parameters")],
+                             root="structure")
+    x = np.asarray(SENSOR_FRACTIONS) * root.get("length")
+    rows = []
+    for truth in (*PAPER_MODELS, OUTSIDE):
+        exact = transfer_modal_data(kb[truth].get("beam"), root.get("n_modes"), x,
+                                    source=f"{truth} (transfer matrices)")
+        measured = [corrupt(exact, noise_percent, seed=seed + t) for t in range(trials)]
+        for name in strategies:
+            runs = [STRATEGIES[name](net, modal_objective(m), threshold=DEFAULT_THRESHOLD)
+                    for m in measured]
+            got = {}
+            for r in runs:
+                got[r.name] = got.get(r.name, 0) + 1
+            C = [r.evaluations for r in runs]
+            J = [r.J for r in runs]
+            rows.append({"structure": truth, "in_space": truth != OUTSIDE, "strategy": name,
+                         "trials": trials, "correct": sum(r.name == truth for r in runs) / trials,
+                         "returned": got, "exact_met": sum(r.exact for r in runs) / trials,
+                         "C_min": min(C), "C_mean": float(np.mean(C)), "C_max": max(C),
+                         "J_median": float(np.median(J)), "J_max": float(np.max(J))})
+    return {"noise_percent": noise_percent, "trials": trials, "seed": seed,
+            "threshold": DEFAULT_THRESHOLD, "models_in_space": len(PAPER_MODELS), "rows": rows}
+
+
+def format_search(result):
+    out = [f"Fig. 8 runs: {result['trials']} trials per structure, {result['noise_percent']:g}% "
+           f"noise on exact (transfer-matrix) responses; threshold J <= {result['threshold']}",
+           f"N = {result['models_in_space']} models in R; ClSpring lies outside it", "",
+           f"{'structure':<26} {'strategy':<11} {'correct':>7} {'exact':>6} {'C':>11} "
+           f"{'J med':>7}  returned"]
+    for r in result["rows"]:
+        c = f"{r['C_min']}-{r['C_max']} ({r['C_mean']:.1f})"
+        ret = ", ".join(f"{k} {v}" for k, v in sorted(r["returned"].items(),
+                                                     key=lambda kv: -kv[1]))
+        out.append(f"{r['structure']:<26} {r['strategy']:<11} {100 * r['correct']:>6.0f}% "
+                   f"{100 * r['exact_met']:>5.0f}% {c:>11} {r['J_median']:>7.3f}  {ret}")
     return "\n".join(out)

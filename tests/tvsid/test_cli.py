@@ -61,3 +61,88 @@ def test_paper_fig8_json(capsys):
 def test_paper_fig8_text(capsys):
     assert main(["paper", "fig8"]) == 0
     assert "2.6996" in capsys.readouterr().out
+
+
+@pytest.fixture(scope="module")
+def measured_files(tmp_path_factory):
+    import numpy as np
+
+    from models.io import write_modal
+    from models.modal import corrupt
+    from models.space import SENSOR_FRACTIONS, beam_space
+    from models.transfer import transfer_modal_data
+
+    d = tmp_path_factory.mktemp("measured")
+    kb = beam_space()
+    x = np.asarray(SENSOR_FRACTIONS) * kb["structure"].get("length")
+    out = {}
+    for name in ("supported_added_mass", "clamped_spring_supported", "cantilever_tip_mass"):
+        md = corrupt(transfer_modal_data(kb[name].get("beam"), 5, x), 2, seed=3)
+        out[name] = d / f"{name}.uff"
+        write_modal(md, out[name])
+    write_modal(md.without_shapes(), d / "freq_only.json")
+    out["freq_only"] = d / "freq_only.json"
+    kb.save(d / "space.toml")
+    out["space"] = d / "space.toml"
+    return out
+
+
+def test_identify_json_keys(measured_files, capsys):
+    assert main(["identify", "--measured", str(measured_files["supported_added_mass"]),
+                 "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert {"model", "boundary", "added_mass", "J", "evaluations", "exact", "path"} <= set(out)
+    assert out["model"] == "supported_added_mass" and out["exact"]
+    assert out["boundary"] == {"left": "pinned", "right": "pinned"}
+    assert out["added_mass"]["mass"] == pytest.approx(0.1, rel=0.15)
+    assert out["added_mass"]["position"] == pytest.approx(0.619 * 1.20015, abs=0.1)
+    assert out["path"] == ["structure", "supported", "supported_added_mass"]
+
+
+def test_identify_outside_the_space_and_from_a_kb_file(measured_files, capsys):
+    assert main(["identify", "--measured", str(measured_files["clamped_spring_supported"]),
+                 "--space", str(measured_files["space"]), "--strategy", "exhaustive",
+                 "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["model"] == "cantilever" and out["exact"] is False and out["evaluations"] == 5
+
+
+def test_identify_frequency_only_tip_mass(measured_files, capsys):
+    assert main(["identify", "--measured", str(measured_files["freq_only"]), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["model"] == "cantilever_tip_mass"
+    assert out["added_mass"]["mass"] == pytest.approx(0.1, rel=0.15)
+
+
+@pytest.mark.parametrize("args", [
+    ["identify", "--measured", "no/such/file.uff"],
+    ["identify", "--measured", "x.txt"],
+    ["identify", "--measured", "PLACEHOLDER", "--space", "nowhere.toml"],
+    ["identify", "--measured", "PLACEHOLDER", "--space", "bridge"],
+])
+def test_identify_bad_input_exits_2_with_one_line(args, measured_files):
+    args = [str(measured_files["cantilever_tip_mass"]) if a == "PLACEHOLDER" else a
+            for a in args]
+    run = subprocess.run([sys.executable, "-m", "tvsid", *args], capture_output=True, text=True)
+    assert run.returncode == 2, run.stderr
+    assert len(run.stderr.strip().splitlines()) == 1 and "Traceback" not in run.stderr
+    assert run.stdout == ""
+
+
+def test_identify_positions_outside_the_beam(tmp_path):
+    import numpy as np
+
+    from models.io import write_modal
+    from models.modal import ModalData
+
+    path = tmp_path / "far.json"
+    write_modal(ModalData([2.7, 17.0], np.eye(3)[:, :2], [0.0, 1.0, 5.0]), path)
+    run = subprocess.run([sys.executable, "-m", "tvsid", "identify", "--measured", str(path)],
+                         capture_output=True, text=True)
+    assert run.returncode == 2 and "outside the beam" in run.stderr
+
+
+def test_paper_search_json(capsys):
+    assert main(["paper", "search", "--trials", "3", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert {r["strategy"] for r in data["rows"]} == {"best-first", "hill-climb", "exhaustive"}

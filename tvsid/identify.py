@@ -1,0 +1,113 @@
+"""Model identification of one measurement: which model of a space, with what added mass."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import numpy as np
+
+from frames import KnowledgeBase, SlotMissing
+from models.modal import ModalDataError
+from models.space import beam_space
+from search.net import discrimination_net
+from search.objectives import modal_objective
+from search.strategies import best_first, exhaustive, hill_climb
+
+__all__ = ["DEFAULT_THRESHOLD", "STRATEGIES", "describe", "identify_model", "load_space"]
+
+log = logging.getLogger(__name__)
+
+STRATEGIES = {"best-first": best_first, "hill-climb": hill_climb, "exhaustive": exhaustive}
+# J (eq. 29, relative) of the true model under the paper's 10% noise on five modes stays
+# below 0.12 in 600 seeded trials (tests/search/test_paper_runs.py); ClSpring, outside
+# the space, stays above 0.35: 0.2 tells the two apart
+DEFAULT_THRESHOLD = 0.2
+
+
+def load_space(space):
+    """The knowledge base of a model space: ``"beam"`` or a saved knowledge-base file."""
+    if space == "beam":
+        return beam_space()
+    path = Path(space)
+    if path.suffix not in (".json", ".toml"):
+        raise ValueError(f"unknown model space {space!r}: expected 'beam' or a knowledge-base "
+                         f"file (.json, .toml)")
+    return KnowledgeBase.from_file(path)
+
+
+def _root(kb):
+    roots = [f for f in kb if not f.parents]
+    if len(roots) != 1:
+        raise ValueError(f"a model space needs exactly one root frame, found "
+                         f"{[f.name for f in roots]}")
+    return roots[0]
+
+
+def _fit_sensors(kb, root, measured):
+    """Compute model responses where the measurement was taken (and as many modes)."""
+    if measured.positions is not None:
+        length = root.get("length")
+        x = measured.positions
+        if x.min() < -1e-9 * length or x.max() > length * (1 + 1e-9):
+            raise ModalDataError(f"{measured.source}: sensor positions "
+                                 f"{x.min():.4g}..{x.max():.4g} m lie outside the beam "
+                                 f"[0, {length:.4g}] m")
+        root.put("sensor_fractions", [float(v) for v in np.clip(x / length, 0.0, 1.0)])
+    root.put("n_modes", int(measured.n_modes))
+
+
+def describe(frame, measured):
+    """Boundary and added mass of an identified model frame (heuristic mass estimate)."""
+    def side(name):
+        try:
+            spring = frame.get(f"{name}_spring")
+        except SlotMissing:
+            spring = 0
+        return "spring" if spring else frame.get(name)
+
+    added = None
+    try:
+        has_mass = bool(frame.get("added_mass"))
+    except SlotMissing:
+        has_mass = False
+    if has_mass:
+        if measured.shapes is not None or frame.get("right") == "free":
+            mass, where = frame.send("estimate_mass", measured)
+        else:  # frequency-only data cannot place a mass on a supported beam
+            mass, where = frame.get("added_mass"), None
+        added = {"mass": float(mass),
+                 "position": None if where is None else float(where)}
+    return {"left": side("left"), "right": side("right")}, added
+
+
+def identify_model(measured, space="beam", *, strategy="best-first",
+                   threshold=DEFAULT_THRESHOLD, kind="relative", previous=None, kb=None):
+    """Search the model space for the model that best matches ``measured``.
+
+    Returns a dict with ``model``, ``boundary``, ``added_mass``, ``J``, ``evaluations``,
+    ``exact``, ``path``, ``strategy`` and ``searched``, plus the ``result`` object (not
+    JSON) and the knowledge base used.
+    """
+    if strategy not in STRATEGIES:
+        raise ValueError(f"unknown strategy {strategy!r}; expected one of {list(STRATEGIES)}")
+    kb = kb if kb is not None else load_space(space)
+    root = _root(kb)
+    _fit_sensors(kb, root, measured)
+    try:
+        parameters = [tuple(p) for p in root.get("net_parameters")]
+    except SlotMissing:
+        raise ValueError(f"model space root {root.name!r} has no 'net_parameters' slot (the "
+                         f"distinguishing parameters v_j in search order)") from None
+    net = discrimination_net(kb, parameters, root=root.name)
+    J = modal_objective(measured, kind=kind)
+    options = {"threshold": threshold}
+    if strategy != "exhaustive" and previous is not None:
+        options["previous"] = previous
+    result = STRATEGIES[strategy](net, J, **options)
+    boundary, added = describe(result.frame, measured)
+    log.info("identified %s (J = %.4g, C = %d)", result.name, result.J, result.evaluations)
+    return {"model": result.name, "boundary": boundary, "added_mass": added,
+            "J": result.J, "evaluations": result.evaluations, "exact": result.exact,
+            "path": result.path, "strategy": strategy, "threshold": threshold,
+            "searched": result.searched, "result": result, "kb": kb}
