@@ -17,7 +17,8 @@ import networkx as nx
 
 from frames import NOTHING, SlotMissing
 
-__all__ = ["GraphNet", "LazyNet", "discrimination_net", "frame_net", "tree_net"]
+__all__ = ["GraphNet", "LazyNet", "discrimination_net", "frame_net", "regular_lazy_net",
+           "tree_net"]
 
 
 class GraphNet:
@@ -192,3 +193,23 @@ def frame_net(kb, root, *, children_slot="children", self_children=True):
         return [kb[k] if isinstance(k, str) else k for k in kids]
 
     return LazyNet(kb[root], children, self_children=self_children)
+
+
+def regular_lazy_net(n, depth):
+    """The regular self-children space of n**depth models (eq. 20), generated lazily.
+
+    A model is a tuple of ``depth`` digits in ``0..n-1``; digit j is v_j, and 0 is the
+    prototype's value, so the child with digit 0 *is* its parent (the self copy).  The
+    root's n children are the level-1 prototypes ``(v, 0, ..., 0)``.
+    """
+    if n < 1 or depth < 1:
+        raise ValueError(f"need n >= 1 and depth >= 1, got n={n}, depth={depth}")
+
+    def children(key, d):
+        if d == depth:
+            return []
+        if d == 0:
+            return [(v,) + (0,) * (depth - 1) for v in range(n)]
+        return [key[:d] + (v,) + key[d + 1:] for v in range(n)]
+
+    return LazyNet((), children, name=lambda k: "".join(map(str, k)) or "root")

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import HealthCheck, assume, find, given, settings
 from hypothesis import strategies as st
 
-from search.net import LazyNet, tree_net
+from search.net import regular_lazy_net, tree_net
 from search.strategies import best_first, exhaustive, hill_climb
 from search.theory import (
     appendix_example,
@@ -88,17 +88,6 @@ def test_measured_c_equals_eq23_when_nothing_is_backtracked(tree):
     assert hill_climb(net, J_of(net)).evaluations <= exhaustive(net, J_of(net)).evaluations
 
 
-def regular(n, depth, J):
-    """A lazy regular self-children tree: keys are digit tuples, 0 = the prototype's value."""
-    def children(key, d):
-        if d == depth:
-            return []
-        return [key[:d] + (v,) + key[d + 1:] for v in range(n)] if d else \
-            [(v,) + (0,) * (depth - 1) for v in range(n)]
-
-    return LazyNet((), children, name=lambda k: "".join(map(str, k)) or "root")
-
-
 @pytest.mark.parametrize(("n", "depth"), [(2, 1), (2, 4), (3, 3), (5, 2), (10, 3)])
 def test_measured_c_equals_eq22_on_regular_trees(n, depth):
     target = tuple((3 * i + 1) % n for i in range(depth))
@@ -107,7 +96,7 @@ def test_measured_c_equals_eq22_on_regular_trees(n, depth):
         return 1 + sum((k != t) * 10.0 ** (depth - i) for i, (k, t) in
                        enumerate(zip(key, target, strict=True)))
 
-    net = regular(n, depth, J)
+    net = regular_lazy_net(n, depth)
     result = best_first(net, J)
     assert result.key == target and result.J == 1
     assert result.evaluations == evaluations_regular(n, depth) == n + (depth - 1) * (n - 1)
