@@ -47,12 +47,12 @@ def run(n=10, depths=range(2, 7), exhaustive_max=100_000):
         N = n**depth
         target = tuple((7 * i + 3) % n for i in range(depth))
         J = objective(n, depth, target)
-        bf, t_bf = best_time(lambda: best_first(regular_lazy_net(n, depth), J), 20)
+        bf, t_bf = best_time(lambda d=depth, j=J: best_first(regular_lazy_net(n, d), j), 20)
         row = {"n": n, "L": depth, "N": N, "best_first_C": bf.evaluations,
                "eq22_C": evaluations_regular(n, depth), "best_first_ms": 1e3 * t_bf,
                "found_target": bf.key == target}
         if N <= exhaustive_max:
-            ex, t_ex = best_time(lambda: exhaustive(regular_lazy_net(n, depth), J), 1)
+            ex, t_ex = best_time(lambda d=depth, j=J: exhaustive(regular_lazy_net(n, d), j), 1)
             row.update(exhaustive_C=ex.evaluations, exhaustive_ms=1e3 * t_ex,
                        exhaustive_extrapolated=False, exhaustive_found=ex.key == target)
             last = (N, t_ex)
