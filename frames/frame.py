@@ -482,6 +482,10 @@ class Frame:
         """This frame's own methods: ``{selector: {qualifier: function}}``."""
         return {s: dict(q) for s, q in self._methods.items()}
 
+    def understands(self, selector):
+        """Whether some frame of the precedence list has a primary method for it."""
+        return any("primary" in f._methods.get(selector, {}) for f in self.precedence)
+
     def send(self, selector, *args, **kwargs):
         """Send a message to this frame (see :func:`send`)."""
         return send(self, selector, *args, **kwargs)

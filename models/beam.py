@@ -168,6 +168,19 @@ class Beam:
         return replace(self, segments=self.segments + (
             Segment(start, end, stiffness_factor, mass_factor),))
 
+    def supports_as_springs(self, translational, rotational):
+        """The same beam with free ends and each constrained end DOF replaced by a spring
+        (N/m, N m/rad): every end condition then shares one set of DOFs (12 for five
+        elements), so matrices of different models can be compared entry by entry."""
+        b = replace(self, left="free", right="free")
+        for side, x in (("left", 0.0), ("right", self.length)):
+            kind = getattr(self, side)
+            kt = translational if kind in ("clamped", "pinned") else 0.0
+            kr = rotational if kind in ("clamped", "sliding") else 0.0
+            if kt or kr:
+                b = b.with_spring(x, translational=kt, rotational=kr)
+        return b
+
     def bare(self):
         """The same beam and ends without attachments, segments or axial load."""
         return replace(self, attachments=(), segments=(), axial_load=0.0)
@@ -234,6 +247,16 @@ class FEModel:
         np.put_along_axis(T, cols, vals, axis=1)
         return T[:, self.free]
 
+    def element_matrix(self, e, which="K"):
+        """Element ``e``'s stiffness (``"K"``) or mass (``"M"``) block in the free DOFs."""
+        idx, k, m = self.extra["elements"][e]
+        out = np.zeros((self.n_dof, self.n_dof))
+        block = k if which == "K" else m
+        keep = [i for i, d in enumerate(idx) if d is not None]
+        dofs = [idx[i] for i in keep]
+        out[np.ix_(dofs, dofs)] = block[np.ix_(keep, keep)]
+        return out
+
     def dof(self, position, kind="w"):
         """Index among the free DOFs of the node at ``position`` (``kind`` "w" or "theta")."""
         i = int(np.argmin(abs(self.nodes - position)))
@@ -288,6 +311,24 @@ def _element_matrices(h, EI, m, theory, beam, lumped):
     return k, mm, kg
 
 
+def _shape_rows(nodes, x):
+    """Rows (over all 2 * n_nodes DOFs) giving w(x) and theta(x) from the nodal DOFs."""
+    n = 2 * len(nodes)
+    w, t = np.zeros(n), np.zeros(n)
+    i = int(np.argmin(abs(nodes - x)))
+    if abs(nodes[i] - x) <= 1e-9 * (nodes[-1] - nodes[0]):  # on a node
+        w[2 * i], t[2 * i + 1] = 1.0, 1.0
+        return w, t
+    e = int(np.clip(np.searchsorted(nodes, x) - 1, 0, len(nodes) - 2))
+    h = nodes[e + 1] - nodes[e]
+    xi = (x - nodes[e]) / h
+    w[2 * e:2 * e + 4] = [1 - 3 * xi**2 + 2 * xi**3, h * (xi - 2 * xi**2 + xi**3),
+                          3 * xi**2 - 2 * xi**3, h * (-xi**2 + xi**3)]
+    t[2 * e:2 * e + 4] = [(-6 * xi + 6 * xi**2) / h, 1 - 4 * xi + 3 * xi**2,
+                          (6 * xi - 6 * xi**2) / h, -2 * xi + 3 * xi**2]
+    return w, t
+
+
 def _mesh(beam, n_elements):
     """Uniform nodes plus a node at every attachment and segment boundary."""
     base = np.linspace(0.0, beam.length, n_elements + 1)
@@ -302,7 +343,7 @@ def _mesh(beam, n_elements):
     return nodes
 
 
-def assemble(beam, n_elements=40, *, theory="euler", lumped=False):
+def assemble(beam, n_elements=40, *, theory="euler", lumped=False, nodes=None):
     """Finite-element matrices of ``beam`` with at least ``n_elements`` elements.
 
     Parameters
@@ -315,6 +356,9 @@ def assemble(beam, n_elements=40, *, theory="euler", lumped=False):
         deformation and rotary inertia (shear coefficient ``beam.kappa``).
     lumped : bool
         HRZ-lumped (diagonal) mass instead of the consistent mass.
+    nodes : array, optional
+        Explicit node positions (m), from 0 to L, instead of the uniform mesh (attachment
+        and segment positions must be among them).
 
     Returns
     -------
@@ -331,7 +375,21 @@ def assemble(beam, n_elements=40, *, theory="euler", lumped=False):
     if not isinstance(n_elements, numbers.Integral) or n_elements < 1:
         raise ValueError(f"n_elements must be a positive integer, got {n_elements!r}")
     n_elements = int(n_elements)
-    nodes = _mesh(beam, n_elements)
+    if nodes is None:
+        nodes = _mesh(beam, n_elements)
+    else:
+        nodes = np.asarray(nodes, dtype=float)
+        tol = 1e-9 * beam.length
+        if (nodes.size < 2 or np.any(np.diff(nodes) <= 0) or abs(nodes[0]) > tol
+                or abs(nodes[-1] - beam.length) > tol):
+            raise ValueError(f"nodes must increase from 0 to L = {beam.length} m")
+        needed = [a.position for a in beam.attachments] + [
+            x for sg in beam.segments for x in (sg.start, sg.end)]
+        missing = [sg for sg in beam.segments
+                   if min(np.min(abs(nodes - sg.start)), np.min(abs(nodes - sg.end))) > tol]
+        if missing:
+            raise ValueError(f"segments must start and end at nodes: {missing}")
+        del needed
     n = 2 * len(nodes)
     K, M = np.zeros((n, n)), np.zeros((n, n))
     lengths = np.diff(nodes)
@@ -344,6 +402,7 @@ def assemble(beam, n_elements=40, *, theory="euler", lumped=False):
     # element matrices by (length, factors): a uniform mesh needs one or two
     keys = np.round(np.column_stack([lengths / beam.length, sf, mf]), 12)
     unique, which = np.unique(keys, axis=0, return_inverse=True)
+    which = which.ravel()
     ke, me = np.empty((len(unique), 4, 4)), np.empty((len(unique), 4, 4))
     for u, (h_rel, s_u, m_u) in enumerate(unique):
         k, mm, kg = _element_matrices(h_rel * beam.length, beam.EI * s_u,
@@ -353,14 +412,16 @@ def assemble(beam, n_elements=40, *, theory="euler", lumped=False):
     rows = np.repeat(dofs, 4, axis=1).ravel()
     cols = np.tile(dofs, 4).ravel()
     flat = rows * n + cols  # scatter-add of the element blocks in one pass each
-    K += np.bincount(flat, ke[which.ravel()].ravel(), minlength=n * n).reshape(n, n)
-    M += np.bincount(flat, me[which.ravel()].ravel(), minlength=n * n).reshape(n, n)
+    K += np.bincount(flat, ke[which].ravel(), minlength=n * n).reshape(n, n)
+    M += np.bincount(flat, me[which].ravel(), minlength=n * n).reshape(n, n)
+    rows_of_attachments = []
     for a in beam.attachments:
-        i = int(np.argmin(abs(nodes - a.position)))
-        K[2 * i, 2 * i] += a.translational
-        K[2 * i + 1, 2 * i + 1] += a.rotational
-        M[2 * i, 2 * i] += a.mass
-        M[2 * i + 1, 2 * i + 1] += a.rotary_inertia
+        # at a node: on its DOFs; inside an element (explicit nodes only): through the
+        # element's Hermite shape functions, w(x) = N q and theta(x) = N' q
+        n_w, n_t = _shape_rows(nodes, a.position)
+        K += a.translational * np.outer(n_w, n_w) + a.rotational * np.outer(n_t, n_t)
+        M += a.mass * np.outer(n_w, n_w) + a.rotary_inertia * np.outer(n_t, n_t)
+        rows_of_attachments.append((a, n_w, n_t))
     fixed = set()
     for side, i in (("left", 0), ("right", len(nodes) - 1)):
         kind = getattr(beam, side)
@@ -369,8 +430,15 @@ def assemble(beam, n_elements=40, *, theory="euler", lumped=False):
         if kind in ("clamped", "sliding"):
             fixed.add(2 * i + 1)
     free = np.setdiff1d(np.arange(n), sorted(fixed))
+    # the pieces, for parametrised identification: per element (DOFs among the free ones,
+    # stiffness and mass blocks with the element's own factors) and per attachment (the
+    # rows giving w and theta at its position)
+    where = {d: i for i, d in enumerate(free)}
+    elements = [([where.get(d) for d in range(2 * e, 2 * e + 4)], ke[which[e]], me[which[e]])
+                for e in range(lengths.size)]
+    attachments = [(a, n_w[free], n_t[free]) for a, n_w, n_t in rows_of_attachments]
     return FEModel(beam, nodes, M[np.ix_(free, free)], K[np.ix_(free, free)], free, theory,
-                   lumped)
+                   lumped, {"elements": elements, "attachments": attachments})
 
 
 def fe_modal_data(fe, n_modes, positions, *, source=None):

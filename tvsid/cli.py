@@ -13,7 +13,6 @@ log = logging.getLogger("tvsid")
 
 # subcommands that later issues fill: name -> (help, issue that builds it)
 PLANNED = {
-    "track": ("follow a structure through a sequence of measurements", 5),
     "gap": ("diagnose the sim-to-real gap of a nominal beam model", 6),
     "gap-bench": ("the blind withheld-effect suite of the gap diagnosis", 6),
     "modes": ("extract modal data from measured FRFs (UFF 58)", 7),
@@ -28,14 +27,16 @@ class UsageError(Exception):
 def _demo(args):
     from .demo import format_demo, run_demo
 
-    result = run_demo()
-    print(json.dumps(result, indent=1) if args.json else format_demo(result))
+    result = run_demo(plots=args.plots)
+    print(f"tvsid demo: plots written to {args.plots}", file=sys.stderr)
+    print(json.dumps(result, indent=1, default=str) if args.json else format_demo(result))
     return 0
 
 
 PAPER = {"fig8": "first frequencies and cantilever mode of Fig. 8",
          "search": "Fig. 8's identification runs with 10% noise, per strategy"}
-PAPER_PLANNED = {"fig10": 5}
+PAPER["fig10"] = "EF with model + parameter ID against parameter ID alone"
+PAPER_PLANNED = {}
 
 
 def _paper(args):
@@ -46,9 +47,59 @@ def _paper(args):
                          f"(planned: issue {PAPER_PLANNED[args.item]})")
     if args.item == "fig8":
         result, text = paper.fig8(), paper.format_fig8
+    elif args.item == "fig10":
+        result, text = paper.fig10(trials=args.trials or 10), paper.format_fig10
+        plot = paper.plot_fig10(result, args.plot or "tvsid-paper")
+        print(f"tvsid paper fig10: bar chart written to {plot}", file=sys.stderr)
+        if args.json:
+            result = {"rows": [{k: r[k] for k in ("structure", "ef_model_and_parameter_id",
+                                                  "ef_parameter_id_only")}
+                               for r in result["rows"]]}
     else:
-        result, text = paper.search_runs(trials=args.trials), paper.format_search
+        result, text = paper.search_runs(trials=args.trials or 100), paper.format_search
     print(json.dumps(result, indent=1) if args.json else text(result))
+    return 0
+
+
+def _track(args):
+    from pathlib import Path
+
+    from tqdm import tqdm
+
+    from models.modal import ModalDataError
+
+    from .tracker import Tracker
+
+    src = Path(args.stream)
+    if src.is_dir():
+        files = sorted(p for p in src.iterdir() if p.is_file() and not p.name.startswith("."))
+    elif src.is_file():
+        files = [src]
+    else:
+        raise UsageError(f"{src}: no such file or folder")
+    if not files:
+        raise UsageError(f"{src}: the folder holds no measurement files")
+    tracker = Tracker(args.space, threshold=args.threshold, journal=args.journal,
+                      resume=args.resume)
+    todo = files[tracker.done:]
+    if args.resume and tracker.done:
+        print(f"tvsid track: resuming after epoch {tracker.done} of {len(files)}",
+              file=sys.stderr)
+    for path in tqdm(todo, desc="tvsid track", unit="epoch", file=sys.stderr,
+                     disable=None):
+        try:
+            measured = _read_measured(path)
+        except (ModalDataError, OSError) as exc:
+            print(f"tvsid track: skipped: {exc}", file=sys.stderr)
+            rec = tracker.skip(str(path), str(exc))
+        else:
+            rec = tracker.step(measured, file=str(path))
+        if args.json:
+            print(json.dumps(rec), flush=True)
+        elif "error" not in rec:
+            tqdm.write(f"{rec['epoch']:>3} {path.name:<30} {rec['model']:<24} "
+                       f"J={rec['J']:.4f} C={rec['evaluations']} "
+                       f"{'searched' if rec['searched'] else 'kept'}", file=sys.stdout)
     return 0
 
 
@@ -97,14 +148,34 @@ def build_parser():
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     demo = sub.add_parser("demo", help="run the paper's scenario end to end with no input")
     demo.add_argument("--json", action="store_true", help="print JSON on stdout")
+    demo.add_argument("--plots", default="tvsid-demo",
+                      help="folder the plots are written to (default ./tvsid-demo)")
     demo.set_defaults(run=_demo)
     paper = sub.add_parser("paper", help="reproduce the paper's tables and figures")
     paper.add_argument("item", choices=[*PAPER, *PAPER_PLANNED],
                        help="; ".join(f"{k}: {v}" for k, v in PAPER.items()))
     paper.add_argument("--json", action="store_true", help="print JSON on stdout")
     paper.set_defaults(run=_paper)
-    paper.add_argument("--trials", type=int, default=100,
-                       help="trials per structure for 'search' (default 100)")
+    paper.add_argument("--trials", type=int, default=None,
+                       help="trials per structure (search: 100, fig10: 10)")
+    paper.add_argument("--plot", default=None,
+                       help="folder for fig10's bar chart (default ./tvsid-paper)")
+    track = sub.add_parser("track", help="follow a structure through a sequence of "
+                                         "measurements")
+    track.add_argument("--space", default="beam",
+                       help="'beam' (the paper's Fig. 7 space) or a knowledge-base file")
+    track.add_argument("--stream", required=True,
+                       help="a measurement file, or a folder of them (sorted by name)")
+    track.add_argument("--journal", default="tvsid-track.jsonl",
+                       help="JSON Lines journal, one record per epoch "
+                            "(default tvsid-track.jsonl)")
+    track.add_argument("--resume", action="store_true",
+                       help="continue after the journal's last complete record")
+    track.add_argument("--threshold", type=float, default=None,
+                       help="J at or below which the current model is kept (default 0.2)")
+    track.add_argument("--json", action="store_true",
+                       help="one JSON line per epoch on stdout")
+    track.set_defaults(run=_track)
     ident = sub.add_parser("identify", help="identify the model of one measurement")
     ident.add_argument("--space", default="beam",
                        help="'beam' (the paper's Fig. 7 space) or a knowledge-base file")

@@ -1,65 +1,117 @@
-"""``tvsid demo``: what the project can do today, end to end, with no input."""
+"""``tvsid demo``: the paper's time-varying scenario end to end, with no input.
 
-from frames import send_all
-from frames.spaces import regular_space
-from models.spring_mass import spring_mass_space
+The aluminum beam of Fig. 8 changes configuration over time; each epoch's "measurement"
+is generated independently of the models that are searched: the exact transfer-matrix
+solution of the true structure at the six sensors, with noise.  The tracker keeps its
+model while J stays under the threshold, searches the discrimination net when it does
+not, estimates added masses by the paper's heuristics and identifies the matrices.
+"""
 
-__all__ = ["run_demo"]
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import numpy as np
+
+from models.beam import Beam
+from models.modal import corrupt
+from models.space import PAPER_BEAM, SENSOR_FRACTIONS
+from models.transfer import transfer_modal_data
+
+from .tracker import Tracker
+
+__all__ = ["SCENARIO", "format_demo", "run_demo", "scenario_measurements"]
+
+log = logging.getLogger(__name__)
+
+L = PAPER_BEAM["length"]
+_BEAM = Beam(**PAPER_BEAM)
+# (label, true structure, model of R that matches it or None when outside R)
+SCENARIO = (
+    ("cantilever", _BEAM, "cantilever"),
+    ("tip mass 0.1 kg bolted on", _BEAM.with_mass(L, 0.1), "cantilever_tip_mass"),
+    ("supported, 0.1 kg at mid-span", _BEAM.with_ends("pinned", "pinned").with_mass(L / 2, 0.1),
+     "supported_added_mass"),
+    ("supported, mass moved to 0.3 L", _BEAM.with_ends("pinned", "pinned").with_mass(0.3 * L, 0.1),
+     "supported_added_mass"),
+    ("mass off, root clamped", _BEAM.with_ends("clamped", "pinned"), "clamped_supported"),
+    ("ClSpring: tip on a 100 N/m spring", _BEAM.with_spring(L, translational=100.0), None),
+)
+EPOCHS_PER_STATE = 2
+NOISE_PERCENT = 5.0
 
 
-def run_demo():
-    """The paper's spring-mass model space (Figs. 2, 3, 5b) as frames, queried by message.
+def scenario_measurements(seed=0, noise_percent=NOISE_PERCENT, per_state=EPOCHS_PER_STATE):
+    """(time s, label, truth beam, expected model, ModalData) per epoch, seeded."""
+    x = np.asarray(SENSOR_FRACTIONS) * L
+    out, epoch = [], 0
+    for label, truth, expected in SCENARIO:
+        exact = transfer_modal_data(truth, 5, x, source=f"{label} (transfer matrices)")
+        for _ in range(per_state):
+            out.append((60.0 * epoch, label, truth, expected,
+                        corrupt(exact, noise_percent, seed=seed + epoch)))
+            epoch += 1
+    return out
 
-    Returns plain data: one row per model (its response and where its mass came from),
-    the storage counts of this space against a flattened copy, and eqs. (24)-(28)
-    counted on a regular space.
-    """
-    kb = spring_mass_space()
-    frames = list(kb)
-    responses = send_all(frames, "response")
-    rows = []
-    for frame, resp in zip(frames, responses, strict=True):
-        how = frame.explain("mass")
-        rows.append({**resp, "springs": frame.get("springs"), "mass_kg": frame.get("mass"),
-                     "mass_from": how.frame, "parents": [p.name for p in frame.parents]})
-    n, depth, k = 2, 3, 4
-    counts = {f"inherit_{x}": regular_space(n, depth, k, inherit=x).count_values()
-              for x in ("none", "common", "all")}
-    return {
-        "models": rows,
-        "storage": {"stored_values": kb.count_values(),
-                    "flattened_values": kb.flattened().count_values()},
-        "regular_space": {"n": n, "L": depth, "k": k, "N": n**depth, **counts,
-                          "eq24_N_k_plus_L": n**depth * (k + depth),
-                          "eq25_NL_plus_k": n**depth * depth + k,
-                          "eq27_N_plus_k": n**depth + k},
-    }
+
+def run_demo(*, plots=None, seed=0, journal=None):
+    """Run the scenario; returns the timeline (list of epoch records) and the plot files."""
+    tracker = Tracker("beam", journal=journal)
+    timeline = []
+    for t, label, truth, expected, measured in scenario_measurements(seed):
+        rec = tracker.step(measured, time_s=t, truth=truth)
+        rec["truth"] = label
+        rec["expected_model"] = expected
+        timeline.append(rec)
+        log.info("epoch %d: %s -> %s", rec["epoch"], label, rec["model"])
+    files = plot_timeline(timeline, plots) if plots is not None else []
+    return {"timeline": timeline, "plots": [str(f) for f in files],
+            "noise_percent": NOISE_PERCENT}
+
+
+def plot_timeline(timeline, folder):
+    """J per epoch (searched or kept) and EF per epoch, as PNG files in ``folder``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    epochs = [r["epoch"] for r in timeline]
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for r in timeline:
+        ax1.semilogy(r["epoch"], r["J"], "o" if r["searched"] else "s",
+                     color="crimson" if r["searched"] else "seagreen")
+    ax1.axhline(0.2, color="0.5", ls="--", lw=1)
+    ax1.set_ylabel("J (eq. 29)")
+    ax1.set_title("red: searched the net, green: current model kept; dashed: threshold")
+    ax2.bar(epochs, [max(r["EF"], 1e-6) for r in timeline], color="steelblue")
+    ax2.set_yscale("log")
+    ax2.set_ylabel("EF (eq. 62)")
+    ax2.set_xlabel("epoch")
+    ax2.set_xticks(epochs, [f"{r['epoch']}\n{r['model'].replace('_', ' ')}" for r in timeline],
+                   fontsize=6)
+    fig.tight_layout()
+    path = folder / "timeline.png"
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return [path]
 
 
 def format_demo(result):
-    """The demo's result as the text the command line prints."""
-    out = ["tvsid demo: the paper's spring-mass model space (Figs. 2, 3, 5b) as frames",
-           "",
-           f"{'model':<15} {'ISA':<13} {'springs':>7} {'mass kg':>8} {'from':<12} "
-           f"{'omega rad/s':>11} {'f Hz':>7}"]
-    for r in result["models"]:
-        out.append(f"{r['model']:<15} {','.join(r['parents']) or '-':<13} {r['springs']:>7} "
-                   f"{r['mass_kg']:>8.2f} {r['mass_from']:<12} {r['omega_rad_s']:>11.3f} "
-                   f"{r['frequency_hz']:>7.3f}")
-    s, g = result["storage"], result["regular_space"]
-    out += ["",
-            "Each row is the answer to the message 'response' sent to that model; omega is an",
-            "if-needed demon of the root frame, run with each model as receiver and memoized",
-            "there.",
-            "",
-            f"Storage of this space: {s['stored_values']} stored values with inheritance, "
-            f"{s['flattened_values']} in a flattened copy.",
-            f"Regular space n={g['n']}, L={g['L']}, k={g['k']} (N={g['N']} models), stored values "
-            "counted against the paper:",
-            f"  replicated            {g['inherit_none']:>4}   eq. (24) N(k+L) = "
-            f"{g['eq24_N_k_plus_L']}",
-            f"  common inherited      {g['inherit_common']:>4}   eq. (25) NL+k   = "
-            f"{g['eq25_NL_plus_k']}",
-            f"  everything inherited  {g['inherit_all']:>4}   eq. (27) N+k    = "
-            f"{g['eq27_N_plus_k']}"]
+    out = ["tvsid demo: the paper's beam changing over time (Fig. 7 space, exact transfer-matrix",
+           f"responses with {result['noise_percent']:g}% noise, a new measurement every epoch)", "",
+           f"{'ep':>2} {'true configuration':<34} {'identified model':<22} {'J':>7} {'C':>2} "
+           f"{'search':>6} {'EF':>9} {'s':>5}"]
+    for r in result["timeline"]:
+        name = r["model"] + ("" if r["exact"] else " *")
+        out.append(f"{r['epoch']:>2} {r['truth']:<34} {name:<22} {r['J']:>7.4f} "
+                   f"{r['evaluations']:>2} {'yes' if r['searched'] else 'kept':>6} "
+                   f"{r['EF']:>9.3g} {r['seconds']:>5.2f}")
+    out += ["", "* best, not exact: the structure lies outside the model space (J above the "
+            "threshold)"]
+    if result["plots"]:
+        out.append("plots: " + ", ".join(result["plots"]))
     return "\n".join(out)

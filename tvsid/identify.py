@@ -14,7 +14,8 @@ from search.net import discrimination_net
 from search.objectives import modal_objective
 from search.strategies import best_first, exhaustive, hill_climb
 
-__all__ = ["DEFAULT_THRESHOLD", "STRATEGIES", "describe", "identify_model", "load_space"]
+__all__ = ["DEFAULT_THRESHOLD", "STRATEGIES", "describe", "fit_sensors", "identify_model",
+           "load_space", "root_of"]
 
 log = logging.getLogger(__name__)
 
@@ -36,7 +37,7 @@ def load_space(space):
     return KnowledgeBase.from_file(path)
 
 
-def _root(kb):
+def root_of(kb):
     roots = [f for f in kb if not f.parents]
     if len(roots) != 1:
         raise ValueError(f"a model space needs exactly one root frame, found "
@@ -44,7 +45,7 @@ def _root(kb):
     return roots[0]
 
 
-def _fit_sensors(kb, root, measured):
+def fit_sensors(root, measured):
     """Compute model responses where the measurement was taken (and as many modes)."""
     if measured.positions is not None:
         length = root.get("length")
@@ -57,7 +58,51 @@ def _fit_sensors(kb, root, measured):
     root.put("n_modes", int(measured.n_modes))
 
 
-def describe(frame, measured):
+def _estimate(frame, measured):
+    """The heuristic (mass kg, position m or None) of a frame with an added mass."""
+    if measured.shapes is not None or frame.get("right") == "free":
+        mass, where = frame.send("estimate_mass", measured)
+        return float(mass), None if where is None else float(where)
+    return float(frame.get("added_mass")), None  # frequencies cannot place the mass
+
+
+def _has_mass(frame):
+    try:
+        return bool(frame.get("added_mass")) and frame.understands("estimate_mass")
+    except SlotMissing:
+        return False
+
+
+class EstimatedObjective:
+    """J of a model evaluated with its heuristic estimates: a model with an added mass is
+    judged with the mass and position the paper's heuristics read off the measurement
+    (eq. 61, node shift), not with its prototype values.  The estimated models are
+    transient child frames, removed by :meth:`close`."""
+
+    def __init__(self, kb, measured, objective):
+        self.kb, self.measured, self.objective = kb, measured, objective
+        self.estimates, self._made = {}, []
+
+    def __call__(self, frame):
+        if not _has_mass(frame):
+            return self.objective(frame)
+        mass, where = _estimate(frame, self.measured)
+        self.estimates[frame.name] = {"mass": mass, "position": where}
+        slots = {"added_mass": mass, "in_space": False}
+        if where is not None:
+            slots["mass_position_fraction"] = where / frame.get("length")
+        child = self.kb.create(f"{frame.name}~estimated~{len(self._made)}", [frame],
+                               slots=slots)
+        self._made.append(child.name)
+        return self.objective(child)
+
+    def close(self):
+        for name in reversed(self._made):
+            self.kb.delete(name)
+        self._made.clear()
+
+
+def describe(frame, measured, estimates=None):
     """Boundary and added mass of an identified model frame (heuristic mass estimate)."""
     def side(name):
         try:
@@ -67,17 +112,11 @@ def describe(frame, measured):
         return "spring" if spring else frame.get(name)
 
     added = None
-    try:
-        has_mass = bool(frame.get("added_mass"))
-    except SlotMissing:
-        has_mass = False
-    if has_mass:
-        if measured.shapes is not None or frame.get("right") == "free":
-            mass, where = frame.send("estimate_mass", measured)
-        else:  # frequency-only data cannot place a mass on a supported beam
-            mass, where = frame.get("added_mass"), None
-        added = {"mass": float(mass),
-                 "position": None if where is None else float(where)}
+    if estimates and frame.name in estimates:
+        added = dict(estimates[frame.name])
+    elif _has_mass(frame):
+        mass, where = _estimate(frame, measured)
+        added = {"mass": mass, "position": where}
     return {"left": side("left"), "right": side("right")}, added
 
 
@@ -92,20 +131,23 @@ def identify_model(measured, space="beam", *, strategy="best-first",
     if strategy not in STRATEGIES:
         raise ValueError(f"unknown strategy {strategy!r}; expected one of {list(STRATEGIES)}")
     kb = kb if kb is not None else load_space(space)
-    root = _root(kb)
-    _fit_sensors(kb, root, measured)
+    root = root_of(kb)
+    fit_sensors(root, measured)
     try:
         parameters = [tuple(p) for p in root.get("net_parameters")]
     except SlotMissing:
         raise ValueError(f"model space root {root.name!r} has no 'net_parameters' slot (the "
                          f"distinguishing parameters v_j in search order)") from None
     net = discrimination_net(kb, parameters, root=root.name)
-    J = modal_objective(measured, kind=kind)
+    J = EstimatedObjective(kb, measured, modal_objective(measured, kind=kind))
     options = {"threshold": threshold}
     if strategy != "exhaustive" and previous is not None:
         options["previous"] = previous
-    result = STRATEGIES[strategy](net, J, **options)
-    boundary, added = describe(result.frame, measured)
+    try:
+        result = STRATEGIES[strategy](net, J, **options)
+    finally:
+        J.close()
+    boundary, added = describe(result.frame, measured, J.estimates)
     log.info("identified %s (J = %.4g, C = %d)", result.name, result.J, result.evaluations)
     return {"model": result.name, "boundary": boundary, "added_mass": added,
             "J": result.J, "evaluations": result.evaluations, "exact": result.exact,

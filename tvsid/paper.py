@@ -100,3 +100,81 @@ def format_search(result):
         out.append(f"{r['structure']:<26} {r['strategy']:<11} {100 * r['correct']:>6.0f}% "
                    f"{100 * r['exact_met']:>5.0f}% {c:>11} {r['J_median']:>7.3f}  {ret}")
     return "\n".join(out)
+
+
+FIG10_STRUCTURES = ("cantilever_tip_mass", "supported", "clamped_supported", OUTSIDE)
+
+
+def fig10(trials=10, noise_percent=10.0, seed=0):
+    """Fig. 10: EF (eq. 62, M and K) with model ID + parameter ID against parameter ID
+    alone from the a priori plain cantilever, on identical inputs: each true structure's
+    exact (transfer-matrix) response with ``noise_percent`` noise, ``trials`` seeds.
+    Returns the mean and median EF of both per structure."""
+    from models.transfer import transfer_modal_data
+
+    from .pipeline import identify, parameter_only
+
+    kb = beam_space()
+    x = np.asarray(SENSOR_FRACTIONS) * kb["structure"].get("length")
+    initial = kb["cantilever"].get("beam")
+    rows = []
+    for name in FIG10_STRUCTURES:
+        truth = kb[name].get("beam")
+        exact = transfer_modal_data(truth, 5, x, source=f"{name} (transfer matrices)")
+        both, alone, models = [], [], {}
+        for t in range(trials):
+            measured = corrupt(exact, noise_percent, seed=seed + t)
+            res = identify(measured, truth=truth)
+            models[res["model"]] = models.get(res["model"], 0) + 1
+            both.append(res["parameters"]["EF"])
+            alone.append(parameter_only(measured, initial, truth=truth)["EF"])
+        rows.append({"structure": name, "ef_model_and_parameter_id": float(np.mean(both)),
+                     "ef_parameter_id_only": float(np.mean(alone)),
+                     "median_model_and_parameter_id": float(np.median(both)),
+                     "median_parameter_id_only": float(np.median(alone)),
+                     "identified_models": models})
+    return {"rows": rows, "trials": trials, "noise_percent": noise_percent,
+            "initial_model": "cantilever"}
+
+
+def format_fig10(result):
+    out = [f"Fig. 10: EF (eq. 62) over M and K, mean of {result['trials']} trials with "
+           f"{result['noise_percent']:g}% noise; initial model: the plain cantilever", "",
+           f"{'structure':<26} {'model + parameter ID':>21} {'parameter ID only':>18} "
+           f"{'ratio':>8}  models identified"]
+    for r in result["rows"]:
+        ratio = r["ef_parameter_id_only"] / max(r["ef_model_and_parameter_id"], 1e-300)
+        ids = ", ".join(f"{k} {v}" for k, v in r["identified_models"].items())
+        out.append(f"{r['structure']:<26} {r['ef_model_and_parameter_id']:>21.4g} "
+                   f"{r['ef_parameter_id_only']:>18.4g} {ratio:>8.3g}  {ids}")
+    return "\n".join(out)
+
+
+def plot_fig10(result, folder):
+    """The bar chart of Fig. 10 (log scale) as ``fig10.png`` in ``folder``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from pathlib import Path
+
+    import matplotlib.pyplot as plt
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    rows = result["rows"]
+    idx = np.arange(len(rows))
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.bar(idx - 0.2, [r["ef_model_and_parameter_id"] for r in rows], 0.4,
+           label="model ID + parameter ID")
+    ax.bar(idx + 0.2, [r["ef_parameter_id_only"] for r in rows], 0.4,
+           label="parameter ID only")
+    ax.set_yscale("log")
+    ax.set_xticks(idx, [r["structure"].replace("_", "\n") for r in rows], fontsize=8)
+    ax.set_ylabel("EF (eq. 62)")
+    ax.set_title("Fig. 10: initial model the plain cantilever")
+    ax.legend()
+    fig.tight_layout()
+    path = folder / "fig10.png"
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

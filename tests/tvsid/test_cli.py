@@ -9,23 +9,12 @@ import pytest
 from tvsid.cli import PLANNED, main
 
 
-def test_demo_prints_the_space_and_the_storage_counts(capsys):
-    assert main(["demo"]) == 0
-    out = capsys.readouterr().out
-    assert "one_spring_m4" in out and "eq. (27)" in out
-
-
-def test_demo_json_is_pure_json_with_the_paper_counts(capsys):
-    assert main(["demo", "--json"]) == 0
+def test_demo_json_timeline(tmp_path, capsys):
+    assert main(["demo", "--json", "--plots", str(tmp_path / "plots")]) == 0
     data = json.loads(capsys.readouterr().out)
-    g = data["regular_space"]
-    assert (g["inherit_none"], g["inherit_common"], g["inherit_all"]) == (
-        g["eq24_N_k_plus_L"], g["eq25_NL_plus_k"], g["eq27_N_plus_k"])
-    omega = {r["model"]: r["omega_rad_s"] for r in data["models"]}
-    assert omega["one_spring_m4"] == pytest.approx((100.0 / 2.0) ** 0.5)  # eq. (12)
-    assert omega["two_springs"] == pytest.approx((200.0 / 1.0) ** 0.5)
-    mass_from = {r["model"]: r["mass_from"] for r in data["models"]}
-    assert mass_from["one_spring_m1"] == "spring_mass"  # inherited, Fig. 5b
+    keys = {"epoch", "model", "J", "evaluations", "searched", "EF", "seconds", "truth"}
+    assert len(data["timeline"]) == 12 and all(keys <= set(r) for r in data["timeline"])
+    assert (tmp_path / "plots" / "timeline.png").exists()
 
 
 @pytest.mark.parametrize("name", sorted(PLANNED))
@@ -146,3 +135,56 @@ def test_paper_search_json(capsys):
     assert main(["paper", "search", "--trials", "3", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert {r["strategy"] for r in data["rows"]} == {"best-first", "hill-climb", "exhaustive"}
+
+
+def test_paper_fig10_json(tmp_path, capsys):
+    assert main(["paper", "fig10", "--trials", "1", "--json", "--plot", str(tmp_path)]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert [set(r) for r in data["rows"]] == [
+        {"structure", "ef_model_and_parameter_id", "ef_parameter_id_only"}] * 4
+    assert (tmp_path / "fig10.png").exists()
+
+
+@pytest.fixture(scope="module")
+def stream(tmp_path_factory):
+    from models.io import write_modal
+    from tvsid.demo import scenario_measurements
+
+    d = tmp_path_factory.mktemp("stream")
+    for i, (_, _, _, _, m) in enumerate(scenario_measurements(seed=1)[:4]):
+        write_modal(m, d / f"epoch{i:02d}.uff")
+    (d / "epoch01b.uff").write_text("not a universal file")
+    return d
+
+
+def test_track_json_lines_and_skips_bad_files(stream, tmp_path):
+    journal = tmp_path / "j.jsonl"
+    run = subprocess.run([sys.executable, "-m", "tvsid", "track", "--stream", str(stream),
+                          "--journal", str(journal), "--json"], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    lines = [json.loads(x) for x in run.stdout.splitlines()]
+    assert len(lines) == 5 and "skipped" in run.stderr
+    good = [r for r in lines if "error" not in r]
+    keys = {"epoch", "file", "model", "boundary", "added_mass", "J", "evaluations", "searched"}
+    assert all(keys <= set(r) for r in good)
+    assert [r["model"] for r in good] == ["cantilever"] * 2 + ["cantilever_tip_mass"] * 2
+    assert journal.read_text().count("\n") == 5
+
+
+def test_track_resume_continues(stream, tmp_path):
+    journal = tmp_path / "j.jsonl"
+    args = [sys.executable, "-m", "tvsid", "track", "--stream", str(stream), "--journal",
+            str(journal), "--json"]
+    subprocess.run(args, capture_output=True, text=True, check=True)
+    lines = journal.read_text().splitlines(keepends=True)
+    journal.write_text("".join(lines[:2]) + lines[2][:30])  # a kill during epoch 3
+    run = subprocess.run(args + ["--resume"], capture_output=True, text=True)
+    assert run.returncode == 0 and "resuming after epoch 2" in run.stderr
+    epochs = [json.loads(x)["epoch"] for x in journal.read_text().splitlines()]
+    assert epochs == [1, 2, 3, 4, 5]
+
+
+def test_track_missing_stream_exits_2(tmp_path):
+    run = subprocess.run([sys.executable, "-m", "tvsid", "track", "--stream",
+                          str(tmp_path / "none")], capture_output=True, text=True)
+    assert run.returncode == 2 and "no such file or folder" in run.stderr

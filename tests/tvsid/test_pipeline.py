@@ -1,0 +1,100 @@
+"""Model ID + parameter ID against parameter ID alone (Fig. 10), growing a model outside
+the space, and the time-varying tracker with its journal."""
+
+import json
+
+import numpy as np
+import pytest
+
+from models.modal import corrupt
+from models.space import SENSOR_FRACTIONS, beam_space
+from models.transfer import transfer_modal_data
+from tvsid.demo import SCENARIO, run_demo, scenario_measurements
+from tvsid.paper import fig10
+from tvsid.pipeline import identify, parameter_only
+from tvsid.tracker import Tracker, read_journal
+
+
+@pytest.fixture(scope="module")
+def fig10_rows():
+    return {r["structure"]: r for r in fig10(trials=3, noise_percent=10.0)["rows"]}
+
+
+@pytest.mark.parametrize("structure", ["cantilever_tip_mass", "supported", "clamped_supported",
+                                       "clamped_spring_supported"])
+def test_model_identification_lowers_ef_markedly(fig10_rows, structure):
+    row = fig10_rows[structure]
+    # as the paper reports (Fig. 10): markedly lower for every structure, ClSpring included
+    assert row["ef_model_and_parameter_id"] * 3 < row["ef_parameter_id_only"], row
+
+
+def _measured(name, noise=2.0, seed=5):
+    kb = beam_space()
+    x = np.asarray(SENSOR_FRACTIONS) * kb["structure"].get("length")
+    truth = kb[name].get("beam")
+    return truth, corrupt(transfer_modal_data(truth, 5, x), noise, seed=seed)
+
+
+def test_clspring_is_grown_by_a_support_spring():
+    truth, measured = _measured("clamped_spring_supported")
+    res = identify(measured, truth=truth)
+    assert res["model"] == "cantilever" and not res["exact"]
+    gap = res["gap"]
+    assert gap["effect"] == "support_flexibility" and gap["where"] == "right"
+    assert gap["value"] == pytest.approx(100.0, rel=0.2)  # the true spring: 100 N/m
+    assert gap["J"] < 0.5 * gap["J_before"]
+    spring = res["parameters"]["parameters"]["translational spring at 1.2 m"]
+    assert spring == pytest.approx(100.0, rel=0.2)
+
+
+def test_parameter_id_corrects_a_wrong_added_mass():
+    truth, measured = _measured("cantilever_tip_mass", noise=1.0)
+    from dataclasses import replace
+    wrong = replace(truth, attachments=()).with_mass(truth.length, 0.13)  # 30% too heavy
+    out = parameter_only(measured, wrong, truth=truth)
+    found = out["parameters"]["mass at 1.2 m"]
+    assert abs(found - 0.1) < 0.5 * abs(0.13 - 0.1)  # at least half the error removed
+    assert out["EF"] < out["EF_apriori"]
+
+
+def test_tracker_keeps_searches_and_journals(tmp_path):
+    journal = tmp_path / "track.jsonl"
+    tracker = Tracker(journal=journal)
+    epochs = scenario_measurements(seed=3)[:4]  # cantilever twice, tip mass twice
+    records = [tracker.step(m, time_s=t, truth=truth) for t, _, truth, _, m in epochs]
+    assert [r["model"] for r in records] == ["cantilever"] * 2 + ["cantilever_tip_mass"] * 2
+    assert [r["searched"] for r in records] == [True, False, True, False]
+    assert records[1]["evaluations"] == 1  # kept: only the current model evaluated
+    on_disk, _ = read_journal(journal)
+    assert [r["epoch"] for r in on_disk] == [1, 2, 3, 4]
+    assert all(isinstance(r["EF"], float) for r in on_disk)
+
+
+def test_resume_after_a_torn_write(tmp_path):
+    journal = tmp_path / "track.jsonl"
+    epochs = scenario_measurements(seed=3)[:4]
+    tracker = Tracker(journal=journal)
+    for t, _, _, _, m in epochs[:3]:
+        tracker.step(m, time_s=t)
+    text = journal.read_text()
+    journal.write_text(text[: len(text) - 40])  # killed in the middle of record 3
+    resumed = Tracker(journal=journal, resume=True)
+    assert resumed.done == 2  # record 3 was torn: redone
+    assert resumed.current is not None and resumed.current.parents[0].name == "cantilever"
+    for t, _, _, _, m in epochs[resumed.done:]:
+        resumed.step(m, time_s=t)
+    records, _ = read_journal(journal)
+    assert [r["epoch"] for r in records] == [1, 2, 3, 4]  # none lost, none repeated
+    assert journal.read_text().count("\n") == 4
+    assert all(json.loads(line) for line in journal.read_text().splitlines())
+
+
+def test_demo_timeline_matches_the_scenario(tmp_path):
+    result = run_demo(plots=tmp_path)
+    expected = [e for _, _, e in SCENARIO for _ in range(2)]
+    got = [r["model"] for r in result["timeline"]]
+    inside = [(g, e) for g, e in zip(got, expected, strict=True) if e is not None]
+    assert sum(g == e for g, e in inside) >= len(inside) - 1  # noise may cost one epoch
+    clspring = result["timeline"][-1]
+    assert not clspring["exact"] and clspring["gap"]["effect"] == "support_flexibility"
+    assert (tmp_path / "timeline.png").stat().st_size > 10_000

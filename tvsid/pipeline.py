@@ -1,0 +1,189 @@
+"""The identification pipeline: model ID (search) -> heuristic estimates -> the model's FE
+matrices as the a priori model -> equation-error parameter ID; and parameter ID alone.
+
+All models of a space are put on one set of DOFs so their matrices compare entry by
+entry (EF, eq. 62): a free-free Euler-Bernoulli FE model with a node at every sensor,
+each support replaced by a stiff spring (``PENALTY`` times the largest stiffness entry
+of the unsupported beam).  For the paper's six sensors (at multiples of L/21) that is a
+uniform mesh of 21 elements, 44 DOFs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from gap.effects import EFFECTS, fit_effect
+from models.beam import assemble
+from paramid import EquationError, ef, guyan
+from search.objectives import modal_objective
+
+from .identify import DEFAULT_THRESHOLD, identify_model
+
+__all__ = ["PENALTY", "apriori_beam", "common_fe", "identify", "parameter_only"]
+
+PENALTY = 1e3
+
+
+def _nodes(beam, positions, *, max_elements=40, min_elements=10):
+    """Nodes at every sensor: the coarsest uniform mesh of at least ``min_elements`` that
+    has a node at each (21 elements for the paper's sensors at multiples of L/21), else
+    the sensors and the midpoints between them.  Uniform elements keep the entries that
+    cancel between equal neighbours exactly zero, so EF never divides by round-off."""
+    L = beam.length
+    x = np.asarray(positions, dtype=float) / L
+    for n in range(min_elements, max_elements + 1):
+        if np.all(abs(x * n - np.round(x * n)) < 1e-3):
+            return np.linspace(0.0, L, n + 1)
+    x = np.unique(np.concatenate([[0.0, L], np.asarray(positions, dtype=float)]))
+    x = x[(x >= 0) & (x <= L)]
+    return np.unique(np.concatenate([x, 0.5 * (x[:-1] + x[1:])]))
+
+
+def physical_basis(fe, beam):
+    """The a priori model's own parameters, for :class:`paramid.EquationError`: a bending
+    stiffness factor per element and every spring of ``beam`` in K; every point mass in M.
+    The beam's own element masses stay fixed (its material and section are known), and
+    so do the stiff springs standing for ideal supports (no data can tell 10^7 N/m from
+    10^8)."""
+    K = [(f"EI factor of element {e + 1}", fe.element_matrix(e, "K"), 1.0)
+         for e in range(len(fe.nodes) - 1)]
+    M = []
+    physical = fe.extra["attachments"][:len(beam.attachments)]  # the penalties come after
+    for a, n_w, n_t in physical:
+        x = f"{a.position:.4g} m"
+        # an attachment's value comes from a heuristic or a gap fit, not a handbook:
+        # trusted ten times less than the beam's section and material
+        w = ESTIMATE_WEIGHT
+        if a.translational:
+            K.append((f"translational spring at {x}", np.outer(n_w, n_w), a.translational, w))
+        if a.rotational:
+            K.append((f"rotational spring at {x}", np.outer(n_t, n_t), a.rotational, w))
+        if a.mass:
+            M.append((f"mass at {x}", np.outer(n_w, n_w), a.mass, w))
+        if a.rotary_inertia:
+            M.append((f"rotary inertia at {x}", np.outer(n_t, n_t), a.rotary_inertia, w))
+    return {"K": K, "M": M} if M else {"K": K}
+
+
+def common_fe(beam, positions):
+    """(FEModel, indices of the measured deflection DOFs) on the common DOF set."""
+    nodes = _nodes(beam, positions)
+    plain = assemble(beam.bare().with_ends("free", "free"), nodes=nodes)
+    kt = PENALTY * np.max(np.diag(plain.K)[0::2])
+    kr = PENALTY * np.max(np.diag(plain.K)[1::2])
+    fe = assemble(beam.supports_as_springs(kt, kr), nodes=nodes)
+    dofs = np.array([2 * int(np.argmin(abs(nodes - x))) for x in positions])
+    # a sensor a little off its node (paper positions are rounded to 4 digits) is read
+    # at the node
+    return fe, dofs
+
+
+def apriori_beam(frame, added_mass=None):
+    """The identified model's beam with its added mass replaced by the estimate
+    ``{"mass": kg, "position": m}`` (position None: the model's own)."""
+    beam = frame.get("beam")
+    if not added_mass:
+        return beam
+    others = tuple(a for a in beam.attachments if a.mass == 0)
+    default = [a for a in beam.attachments if a.mass > 0]
+    where = added_mass["position"]
+    if where is None:
+        where = default[0].position if default else beam.length
+    return replace(beam, attachments=others).with_mass(float(where), float(added_mass["mass"]))
+
+
+def _paramid(measured, beam, identifier):
+    if measured.shapes is None or measured.positions is None:
+        raise ValueError(f"{measured.source}: parameter identification needs mode shapes at "
+                         f"known positions")
+    fe, dofs = common_fe(beam, measured.positions)
+    basis = physical_basis(fe, beam)
+    if identifier is None:
+        identifier = EquationError(fix="none" if "M" in basis else "mass",
+                                   regularization=REGULARIZATION)
+    est = identifier.fit_modal(measured, fe.M, fe.K, dofs=dofs, basis=basis)
+    return fe, est
+
+
+# relative weight of staying near the a priori parameters (EquationError's regularization):
+# at 10% noise on five modes, 0.3 keeps the element factors of a correct model within a
+# few percent (tests/tvsid/test_pipeline.py, Fig. 10); estimated attachments (masses,
+# springs) are held ten times more loosely, so a 30% error in an a priori added mass is
+# corrected by at least half
+REGULARIZATION = 0.3
+ESTIMATE_WEIGHT = 0.1
+
+
+def parameter_only(measured, beam, *, truth=None, identifier=None):
+    """Parameter ID alone from the a priori ``beam`` (held fixed in form).
+
+    Returns ``{"M", "K", "apriori": FEModel, "residual", "EF"}`` (EF when ``truth``, a
+    Beam, is given: eq. 62 over M and K on the common DOFs).
+    """
+    fe, est = _paramid(measured, beam, identifier)
+    out = {"M": est.M_, "K": est.K_, "apriori": fe, "residual": est.residual_,
+           "parameters": dict(est.parameters_)}
+    if truth is not None:
+        out.update(errors(truth, measured.positions, fe, est.M_, est.K_))
+    return out
+
+
+def errors(truth, positions, apriori, M, K):
+    """EF (eq. 62) of identified (M, K) against the true structure's FE on the common DOFs.
+
+    ``EF``: on the matrices Guyan-condensed onto the deflections at the sensors past the
+    left end (for the paper's sensors: the 5-DOF models of Fig. 8), where a support's
+    spring or a point mass is a sizeable entry.  ``EF_full``: on all DOFs (where a soft
+    spring hides beside the large element entries).  ``EF_apriori``: the a priori model's.
+    """
+    true_fe, dofs = common_fe(truth, positions)
+    master = dofs[np.asarray(positions) > 1e-9 * truth.length]
+    Mt, Kt = guyan(true_fe.M, true_fe.K, master)
+    return {"EF": ef([Mt, Kt], list(guyan(M, K, master))),
+            "EF_apriori": ef([Mt, Kt], list(guyan(apriori.M, apriori.K, master))),
+            "EF_full": ef([true_fe.M, true_fe.K], [M, K])}
+
+
+def grow(beam, measured, J_best):
+    """When the best model of the space still misses the data: the effect of the library
+    that, added to it, explains the measurement best, if it at least halves J.
+
+    Returns ``(beam, gap)``: the augmented beam (or the same) and a description of the
+    effect (None when none halves J).
+    """
+    J = modal_objective(measured)
+    fits = []
+    for effect in EFFECTS:
+        try:
+            fits.append(fit_effect(effect, beam, measured, J))
+        except ValueError:  # not applicable to this beam (e.g. no free end there)
+            continue
+    if not fits:
+        return beam, None
+    best = min(fits, key=lambda f: f.J)
+    if best.J > 0.5 * J_best:
+        return beam, None
+    return best.beam, {**best.to_dict(), "J_before": J_best,
+                       "ranking": [f.to_dict() for f in sorted(fits, key=lambda f: f.J)]}
+
+
+def identify(measured, space="beam", *, strategy="best-first", threshold=DEFAULT_THRESHOLD,
+             truth=None, previous=None, kb=None, identifier=None):
+    """Model ID then parameter ID of one measurement.
+
+    Model ID by search with heuristic estimates; when the structure lies outside the space
+    (J above the threshold) the best model is grown by the effect that explains the gap
+    (:func:`grow`); its FE matrices are the a priori model of the parameter ID.  Returns
+    the model identification of :func:`tvsid.identify.identify_model` with ``gap`` and
+    ``parameters`` (M, K identified; ``EF`` against ``truth`` when given).
+    """
+    model = identify_model(measured, space, strategy=strategy, threshold=threshold,
+                           previous=previous, kb=kb)
+    beam = apriori_beam(model["result"].frame, model["added_mass"])
+    gap = None
+    if not model["exact"] and measured.shapes is not None:
+        beam, gap = grow(beam, measured, model["J"])
+    params = parameter_only(measured, beam, truth=truth, identifier=identifier)
+    return {**model, "gap": gap, "apriori_beam": beam, "parameters": params}
