@@ -1,6 +1,10 @@
-"""Sim-to-real gap diagnosis: the effect library (so far: support flexibility and a
-stiffness scale, fitted to measured modes) that grows a model the space lacks."""
+"""Sim-to-real gap diagnosis: where a nominal beam model misses the measured modes
+(per mode and along the beam), which unmodelled effect of the library causes it (fitted
+on training modes, scored on held-out ones), and how far the gap shrinks once added."""
 
-from .effects import EFFECTS, Effect, FitResult, fit_effect, response_of
+from .diagnose import Diagnosis, diagnose
+from .effects import EFFECTS, FAMILIES, Effect, FitResult, effect_space, fit_effect, response_of
+from .localize import gap_terms, residual_forces
 
-__all__ = ["EFFECTS", "Effect", "FitResult", "fit_effect", "response_of"]
+__all__ = ["EFFECTS", "FAMILIES", "Diagnosis", "Effect", "FitResult", "diagnose",
+           "effect_space", "fit_effect", "gap_terms", "residual_forces", "response_of"]

@@ -1,112 +1,232 @@
-"""Unmodelled effects that augment a nominal beam model, each with its parameters, their
-physical bounds and a fit (the start of the gap diagnosis' effect library).
+"""The effect library: unmodelled effects that augment a nominal beam model, each with its
+parameters, their physical bounds and a fit, held as frames in a discrimination net.
 
-An effect maps (nominal Beam, parameter values) to an augmented Beam.  Fitting minimises
-a J of the augmented model's response against measured modes over the bounded
-parameters (scipy.optimize, in log space for stiffnesses).
+Glossary: an effect maps (nominal Beam, parameter values) to an augmented Beam (and the
+beam theory to use); values live in a box of physical bounds; fitting minimises a gap J
+on training modes (scipy.optimize, bounded; stiffnesses and masses in log space).
+
+Families (the net's first level) and effects (its second): boundary
+(support_flexibility), mass (added_mass), stiffness (stiffness_scale,
+local_stiffness_loss, axial_load) and section theory (shear_deformation).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import minimize_scalar
+from scipy.optimize import minimize, minimize_scalar
 
+from frames import KnowledgeBase
 from models.beam import assemble, fe_modal_data
 from models.exact import exact_modal_data, has_closed_form
 
-__all__ = ["EFFECTS", "Effect", "FitResult", "fit_effect", "response_of"]
+__all__ = ["EFFECTS", "FAMILIES", "Effect", "FitResult", "effect_space", "fit_effect",
+           "response_of"]
+
+
+def _tip(beam):
+    return 3 * beam.EI / beam.length**3  # N/m: a cantilever's static tip stiffness
+
+
+def _rot(beam):
+    return beam.EI / beam.length  # N m/rad
+
+
+def _pcr(beam):
+    return math.pi**2 * beam.EI / beam.length**2  # N: pinned-pinned Euler load
 
 
 @dataclass(frozen=True)
 class Effect:
-    """One effect: ``apply(beam, value) -> Beam`` for a scalar parameter in [low, high]
-    (bounds as multiples of ``scale(beam)``), fitted in log space when ``log``."""
+    """One effect: named parameters with (low, high) bounds, ``apply(beam, values)``."""
 
     name: str  # the vocabulary of DESIGN.md
-    family: str  # boundary, mass, stiffness, section theory
-    parameter: str  # name and unit of the value
-    where: str  # "left", "right" or "" (where on the beam it acts)
-    low: float
-    high: float
-    log: bool
-    scale: object  # beam -> reference value of the parameter
-    apply: object  # (beam, value) -> Beam
+    family: str
+    where: str  # "left", "right" (an end) or "" (along the beam / everywhere)
+    parameters: tuple  # names with units
+    bounds: object  # beam -> [(low, high), ...]
+    log: tuple  # per parameter: fitted in log space
+    apply: object  # (beam, values) -> Beam
+    theory: str = "euler"
+    located: bool = False  # the parameters include a position along the beam
+    start: object = None  # beam -> initial values (default: geometric/arithmetic mid)
 
-    def bounds(self, beam):
-        s = self.scale(beam)
-        return self.low * s, self.high * s
+    @property
+    def label(self):
+        return f"{self.name}@{self.where}" if self.where else self.name
 
-
-def _tip_stiffness(beam):
-    return 3 * beam.EI / beam.length**3  # N/m: a cantilever's static tip stiffness
-
-
-def _root_rotational(beam):
-    return beam.EI / beam.length  # N m/rad
+    def applicable(self, beam):
+        return not self.where or _end_effect(beam, self.where) is not None
 
 
-def _free_end(beam, side):
-    return getattr(beam, side) == "free"
+def _end_effect(beam, side):
+    """How a spring enters at an end: the end's new condition and which spring."""
+    kind = getattr(beam, side)
+    return {"clamped": ("pinned", "rotational"), "pinned": ("free", "translational"),
+            "free": ("free", "translational"), "sliding": ("free", "translational")}.get(kind)
+
+
+def _support(side):
+    def apply(beam, values):
+        new_end, spring = _end_effect(beam, side)
+        x = 0.0 if side == "left" else beam.length
+        b = beam.with_ends(new_end if side == "left" else beam.left,
+                           new_end if side == "right" else beam.right)
+        kw = {spring: values[0]}
+        return b.with_spring(x, **kw)
+
+    def bounds(beam):
+        _, spring = _end_effect(beam, side)
+        scale = _rot(beam) if spring == "rotational" else _tip(beam)
+        return [(1e-3 * scale, 1e5 * scale)]
+
+    return Effect("support_flexibility", "boundary", side, ("stiffness (N/m or N m/rad)",),
+                  bounds, (True,), apply)
+
+
+def _local_loss(beam, values):
+    x, factor = values
+    half = 0.05 * beam.length
+    a, b = max(0.0, x - half), min(beam.length, x + half)
+    return beam.with_segment(a, b, stiffness_factor=factor)
 
 
 EFFECTS = (
-    # a spring support at an end the nominal model leaves free
-    Effect("support_flexibility", "boundary", "translational spring (N/m)", "right",
-           1e-3, 1e4, True, _tip_stiffness,
-           lambda b, k: b.with_spring(b.length, translational=k)),
-    Effect("support_flexibility", "boundary", "translational spring (N/m)", "left",
-           1e-3, 1e4, True, _tip_stiffness,
-           lambda b, k: b.with_spring(0.0, translational=k)),
-    Effect("stiffness_scale", "stiffness", "factor on EI", "", 0.5, 2.0, False,
-           lambda b: 1.0, lambda b, f: b.with_segment(0.0, b.length, stiffness_factor=f)),
+    _support("left"),
+    _support("right"),
+    Effect("added_mass", "mass", "", ("position (m)", "mass (kg)"),
+           lambda b: [(0.0, b.length), (1e-3 * b.mass, 3.0 * b.mass)], (False, True),
+           lambda b, v: b.with_mass(v[0], v[1]), located=True),
+    Effect("stiffness_scale", "stiffness", "", ("factor on EI",),
+           lambda b: [(0.5, 2.0)], (False,),
+           lambda b, v: b.with_segment(0.0, b.length, stiffness_factor=v[0]),
+           start=lambda b: [1.0]),
+    Effect("local_stiffness_loss", "stiffness", "", ("position (m)", "factor on EI"),
+           lambda b: [(0.0, b.length), (0.05, 1.0)], (False, False), _local_loss,
+           located=True, start=lambda b: [0.5 * b.length, 0.7]),
+    Effect("axial_load", "stiffness", "", ("axial load (N, tension +)",),
+           lambda b: [(-0.2 * _pcr(b), 50.0 * _pcr(b))], (False,),
+           lambda b, v: b.with_axial_load(v[0]), start=lambda b: [0.0]),
+    Effect("shear_deformation", "section theory", "", (), lambda b: [], (),
+           lambda b, v: b, theory="timoshenko"),
 )
+FAMILIES = ("boundary", "mass", "stiffness", "section theory")
 
 
-def response_of(beam, n_modes, positions, n_elements=40):
-    """Modal data of a beam: closed form where one exists, FE otherwise."""
-    if has_closed_form(beam):
+def effect_space():
+    """The effect library as frames: a root, one frame per family, one per effect
+    (``effect``, ``family`` and ``where`` slots; ``impl`` the Effect)."""
+    kb = KnowledgeBase()
+    kb.create("effects", slots={"family": None, "effect": None})
+    for fam in FAMILIES:
+        kb.create(fam.replace(" ", "_"), ["effects"], slots={"family": fam})
+    for e in EFFECTS:
+        kb.create(e.label, [e.family.replace(" ", "_")],
+                  slots={"effect": e.name, "where": e.where or "", "impl": e.label})
+    return kb
+
+
+def response_of(beam, n_modes, positions, *, theory="euler", n_elements=40):
+    """Modal data of a beam: closed form where one exists (Euler-Bernoulli), FE otherwise."""
+    if theory == "euler" and has_closed_form(beam):
         return exact_modal_data(beam, n_modes, positions)
-    return fe_modal_data(assemble(beam, n_elements), n_modes, positions)
+    return fe_modal_data(assemble(beam, n_elements, theory=theory), n_modes, positions)
 
 
 @dataclass
 class FitResult:
     effect: Effect
-    value: float
-    J: float
+    values: list
+    train: float  # the gap on the training modes after the fit
     beam: object
+    responses: dict = field(default_factory=dict)
+
+    @property
+    def parameters(self):
+        return dict(zip(self.effect.parameters, (float(v) for v in self.values),
+                        strict=True))
+
+    @property
+    def location(self):
+        """Where on the beam the effect acts (m from the left end), or None."""
+        if self.effect.where:
+            return 0.0 if self.effect.where == "left" else float(self.beam.length)
+        if self.effect.located:
+            return float(self.values[0])
+        return None
 
     def to_dict(self):
         return {"effect": self.effect.name, "where": self.effect.where or None,
-                "parameter": self.effect.parameter, "value": self.value, "J": self.J}
+                "parameters": self.parameters, "location": self.location, "J": self.train}
 
 
-def fit_effect(effect, beam, measured, objective, *, n_elements=40):
-    """Fit one effect's parameter within its bounds; returns a :class:`FitResult`.
+def _to_unit(effect, bounds, values):
+    out = []
+    for (lo, hi), lg, v in zip(bounds, effect.log, values, strict=True):
+        out.append((math.log(v) - math.log(lo)) / (math.log(hi) - math.log(lo)) if lg
+                   else (v - lo) / (hi - lo))
+    return np.array(out)
 
-    ``objective`` maps ModalData to J (e.g. a :class:`search.ModalObjective`).
+
+def _from_unit(effect, bounds, u):
+    out = []
+    for (lo, hi), lg, x in zip(bounds, effect.log, np.clip(u, 0.0, 1.0), strict=True):
+        out.append(math.exp(math.log(lo) + x * (math.log(hi) - math.log(lo))) if lg
+                   else lo + x * (hi - lo))
+    return out
+
+
+def fit_effect(effect, beam, gap, *, n_modes, positions, n_elements=30, scan=13):
+    """Fit ``effect`` on ``beam`` to minimise ``gap(ModalData)`` within its bounds.
+
+    One-parameter effects: a scan of ``scan`` points then Brent's method.  Two
+    parameters: a scan of the first (a position, usually) with the second optimised at
+    each, then a bounded Nelder-Mead polish.  A response that cannot be computed (a
+    compression past buckling) counts as infinitely far.
     """
-    if effect.where and not _free_end(beam, effect.where):
-        raise ValueError(f"{effect.name} at the {effect.where} end needs a free end there; "
-                         f"the nominal beam's {effect.where} end is {getattr(beam, effect.where)}")
-    lo, hi = effect.bounds(beam)
-    x = measured.positions
+    if not effect.applicable(beam):
+        raise ValueError(f"{effect.label} does not apply to a {beam.left}-{beam.right} beam")
+    bounds = effect.bounds(beam)
+    cache = {}
 
     def J(u):
-        value = math.exp(u) if effect.log else u
-        return objective(response_of(effect.apply(beam, value), measured.n_modes, x,
-                                     n_elements))
+        key = tuple(np.round(np.atleast_1d(u), 10))
+        if key not in cache:
+            values = _from_unit(effect, bounds, np.atleast_1d(u))
+            try:
+                md = response_of(effect.apply(beam, values), n_modes, positions,
+                                 theory=effect.theory, n_elements=n_elements)
+                cache[key] = float(gap(md))
+            except (ValueError, RuntimeError, np.linalg.LinAlgError):
+                cache[key] = math.inf
+        return cache[key]
 
-    a, b = (math.log(lo), math.log(hi)) if effect.log else (lo, hi)
-    # a coarse scan first (J need not be unimodal over decades), then Brent's method
-    grid = np.linspace(a, b, 15)
-    values = [J(u) for u in grid]
-    k = int(np.argmin(values))
-    res = minimize_scalar(J, bounds=(grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]),
-                          method="bounded", options={"xatol": 1e-4 * (b - a)})
-    u = res.x if res.fun < values[k] else grid[k]
-    value = math.exp(u) if effect.log else float(u)
-    return FitResult(effect, value, float(min(res.fun, values[k])), effect.apply(beam, value))
+    k = len(bounds)
+    if k == 0:
+        values, best = [], J(np.zeros(0))
+    elif k == 1:
+        grid = np.linspace(0, 1, scan)
+        vals = [J([g]) for g in grid]
+        i = int(np.argmin(vals))
+        res = minimize_scalar(lambda u: J([u]), bounds=(grid[max(i - 1, 0)],
+                                                        grid[min(i + 1, scan - 1)]),
+                              method="bounded", options={"xatol": 1e-4})
+        u = [res.x] if res.fun <= vals[i] else [grid[i]]
+        values, best = _from_unit(effect, bounds, u), min(res.fun, vals[i])
+    else:
+        candidates = []
+        for g in np.linspace(0.02, 0.98, scan):
+            res = minimize_scalar(lambda u, g=g: J([g, u]), bounds=(0.0, 1.0),
+                                  method="bounded", options={"xatol": 1e-3})
+            candidates.append((res.fun, [g, res.x]))
+        candidates.sort(key=lambda c: c[0])
+        polished = []
+        for _, u0 in candidates[:2]:  # the best two scan points (symmetry gives twins)
+            res = minimize(J, u0, method="Nelder-Mead", bounds=[(0, 1)] * k,
+                           options={"xatol": 1e-4, "fatol": 1e-6, "maxiter": 200})
+            polished.append((res.fun, res.x))
+        best, u = min(polished, key=lambda c: c[0])
+        values = _from_unit(effect, bounds, u)
+    return FitResult(effect, list(values), float(best), effect.apply(beam, values))

@@ -23,7 +23,8 @@ import numpy as np
 
 from .modal import ModalData, ModalDataError
 
-__all__ = ["UFF_SUFFIXES", "read_json", "read_modal", "read_uff", "write_json", "write_modal",
+__all__ = ["UFF_SUFFIXES", "read_beam", "read_json", "read_modal", "read_uff", "write_json",
+           "write_modal",
            "write_uff"]
 
 UFF_SUFFIXES = (".uff", ".unv")
@@ -217,3 +218,36 @@ def write_uff(modal, path, *, node_numbers=None):
         pyuff.UFF(tmp).write_sets(sets, mode="overwrite")
 
     _atomic_write(path, write)
+
+
+BEAM_KEYS = {"length", "width", "height", "youngs_modulus", "density", "poisson_ratio",
+             "left", "right"}
+
+
+def read_beam(path):
+    """A :class:`models.beam.Beam` from a TOML beam spec (DESIGN.md, SI units)."""
+    import tomllib
+
+    from .beam import Beam
+
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ModalDataError(f"{path}: cannot read ({exc.strerror})") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ModalDataError(f"{path}: not valid TOML ({exc})") from None
+    spec = data.get("beam")
+    if not isinstance(spec, dict):
+        raise ModalDataError(f"{path}: expected a [beam] table")
+    unknown = set(spec) - BEAM_KEYS
+    if unknown:
+        raise ModalDataError(f"{path}: unknown [beam] keys {sorted(unknown)}; expected some of "
+                             f"{sorted(BEAM_KEYS)}")
+    missing = {"length", "width", "height", "youngs_modulus", "density"} - set(spec)
+    if missing:
+        raise ModalDataError(f"{path}: [beam] lacks {sorted(missing)}")
+    try:
+        return Beam(**spec)
+    except (TypeError, ValueError) as exc:
+        raise ModalDataError(f"{path}: {exc}") from None

@@ -13,8 +13,6 @@ log = logging.getLogger("tvsid")
 
 # subcommands that later issues fill: name -> (help, issue that builds it)
 PLANNED = {
-    "gap": ("diagnose the sim-to-real gap of a nominal beam model", 6),
-    "gap-bench": ("the blind withheld-effect suite of the gap diagnosis", 6),
     "modes": ("extract modal data from measured FRFs (UFF 58)", 7),
     "bench": ("the performance report", 8),
 }
@@ -61,6 +59,43 @@ def _paper(args):
     return 0
 
 
+def _gap(args):
+    from gap import diagnose
+    from models.io import read_beam
+
+    from .gapreport import format_diagnosis, plot_diagnosis
+
+    beam = read_beam(args.beam)
+    measured = _read_measured(args.measured)
+    d = diagnose(beam, measured, holdout=args.holdout, noise_freq=args.noise_freq,
+                 noise_shape=args.noise_shape)
+    if args.plot:
+        path = plot_diagnosis(d, args.plot)
+        print(f"tvsid gap: plots written to {path}", file=sys.stderr)
+    print(json.dumps(d.to_dict(), indent=1) if args.json else format_diagnosis(d))
+    return 0
+
+
+def _gap_bench(args):
+    from concurrent.futures import ThreadPoolExecutor
+
+    from tqdm import tqdm
+
+    from gap.bench import cases, run_bench
+
+    from .gapreport import format_bench
+
+    total = min(args.cases or len(cases()), len(cases()))
+    bar = tqdm(total=total, desc="tvsid gap-bench", unit="case", file=sys.stderr,
+               disable=None)
+    with ThreadPoolExecutor(2) as pool:
+        result = run_bench(args.cases, seed=args.seed, executor=pool,
+                           progress=lambda r: bar.update(1))
+    bar.close()
+    print(json.dumps(result, indent=1) if args.json else format_bench(result))
+    return 0
+
+
 def _track(args):
     from pathlib import Path
 
@@ -80,7 +115,8 @@ def _track(args):
     if not files:
         raise UsageError(f"{src}: the folder holds no measurement files")
     tracker = Tracker(args.space, threshold=args.threshold, journal=args.journal,
-                      resume=args.resume)
+                      resume=args.resume, noise_freq=args.noise_freq,
+                      noise_shape=args.noise_shape)
     todo = files[tracker.done:]
     if args.resume and tracker.done:
         print(f"tvsid track: resuming after epoch {tracker.done} of {len(files)}",
@@ -111,11 +147,18 @@ def _read_measured(path):
 
 def _identify(args):
     from .identify import identify_model
+    from .pipeline import identify
 
     measured = _read_measured(args.measured)
-    out = identify_model(measured, args.space, strategy=args.strategy,
-                         threshold=args.threshold)
-    public = {k: v for k, v in out.items() if k not in ("result", "kb")}
+    if measured.shapes is not None and measured.positions is not None:
+        out = identify(measured, args.space, strategy=args.strategy, threshold=args.threshold,
+                       noise_freq=args.noise_freq, noise_shape=args.noise_shape)
+        out["parameters"] = out["parameters"]["parameters"]
+    else:  # frequencies alone: the model, not the matrices
+        out = identify_model(measured, args.space, strategy=args.strategy,
+                             threshold=args.threshold)
+        out["gap"], out["parameters"] = None, None
+    public = {k: v for k, v in out.items() if k not in ("result", "kb", "apriori_beam")}
     if args.json:
         print(json.dumps(public, indent=1))
         return 0
@@ -129,6 +172,11 @@ def _identify(args):
     print(f"added mass:  {mass}")
     print(f"J = {out['J']:.4g} after {out['evaluations']} model evaluations "
           f"({out['strategy']}); path: {' > '.join(out['path'])}")
+    if out.get("gap"):
+        g = out["gap"]
+        where = "" if g["location"] is None else f" at {g['location']:.4g} m"
+        print(f"gap:         {g['effect']}{where}, held-out gap shrinks "
+              f"{100 * g['shrink_heldout']:.0f}%: the model space lacks this effect")
     return 0
 
 
@@ -160,6 +208,24 @@ def build_parser():
                        help="trials per structure (search: 100, fig10: 10)")
     paper.add_argument("--plot", default=None,
                        help="folder for fig10's bar chart (default ./tvsid-paper)")
+    g = sub.add_parser("gap", help="diagnose the sim-to-real gap of a nominal beam model")
+    g.add_argument("--beam", required=True, help="nominal beam spec (TOML, SI units)")
+    g.add_argument("--measured", required=True, help="modal data: .uff/.unv or .json")
+    g.add_argument("--holdout", type=int, default=None,
+                   help="held-out modes, the highest (default: a third)")
+    g.add_argument("--noise-freq", type=float, default=0.005,
+                   help="relative frequency noise of the measurement (default 0.005)")
+    g.add_argument("--noise-shape", type=float, default=0.05,
+                   help="relative mode-shape noise (default 0.05)")
+    g.add_argument("--plot", default=None, help="folder for the pictures")
+    g.add_argument("--json", action="store_true", help="print JSON on stdout")
+    g.set_defaults(run=_gap)
+    gb = sub.add_parser("gap-bench", help="the blind withheld-effect suite of the diagnosis")
+    gb.add_argument("--cases", type=int, default=None,
+                    help="a seeded subset of this many cases (default: all)")
+    gb.add_argument("--seed", type=int, default=0, help="seed of the noise and the subset")
+    gb.add_argument("--json", action="store_true", help="print JSON on stdout")
+    gb.set_defaults(run=_gap_bench)
     track = sub.add_parser("track", help="follow a structure through a sequence of "
                                          "measurements")
     track.add_argument("--space", default="beam",
@@ -173,6 +239,10 @@ def build_parser():
                        help="continue after the journal's last complete record")
     track.add_argument("--threshold", type=float, default=None,
                        help="J at or below which the current model is kept (default 0.2)")
+    track.add_argument("--noise-freq", type=float, default=0.005,
+                       help="relative frequency noise, for the gap diagnosis (default 0.005)")
+    track.add_argument("--noise-shape", type=float, default=0.05,
+                       help="relative mode-shape noise, for the gap diagnosis (default 0.05)")
     track.add_argument("--json", action="store_true",
                        help="one JSON line per epoch on stdout")
     track.set_defaults(run=_track)
@@ -184,6 +254,10 @@ def build_parser():
                        choices=["best-first", "hill-climb", "exhaustive"])
     ident.add_argument("--threshold", type=float, default=None,
                        help="J at or below which a model is taken as exact (default 0.2)")
+    ident.add_argument("--noise-freq", type=float, default=0.005,
+                       help="relative frequency noise, for the gap diagnosis (default 0.005)")
+    ident.add_argument("--noise-shape", type=float, default=0.05,
+                       help="relative mode-shape noise, for the gap diagnosis (default 0.05)")
     ident.add_argument("--json", action="store_true", help="print JSON on stdout")
     ident.set_defaults(run=_identify)
     for name, (text, issue) in PLANNED.items():

@@ -57,7 +57,8 @@ def scenario_measurements(seed=0, noise_percent=NOISE_PERCENT, per_state=EPOCHS_
 
 def run_demo(*, plots=None, seed=0, journal=None):
     """Run the scenario; returns the timeline (list of epoch records) and the plot files."""
-    tracker = Tracker("beam", journal=journal)
+    tracker = Tracker("beam", journal=journal, noise_freq=NOISE_PERCENT / 100,
+                      noise_shape=NOISE_PERCENT / 100)
     timeline = []
     for t, label, truth, expected, measured in scenario_measurements(seed):
         rec = tracker.step(measured, time_s=t, truth=truth)
@@ -107,11 +108,21 @@ def format_demo(result):
            f"{'search':>6} {'EF':>9} {'s':>5}"]
     for r in result["timeline"]:
         name = r["model"] + ("" if r["exact"] else " *")
+        if r.get("gap") and r["gap"]["effect"] not in ("none", "unexplained"):
+            name += " +" + r["gap"]["effect"].split("_")[0]
         out.append(f"{r['epoch']:>2} {r['truth']:<34} {name:<22} {r['J']:>7.4f} "
                    f"{r['evaluations']:>2} {'yes' if r['searched'] else 'kept':>6} "
                    f"{r['EF']:>9.3g} {r['seconds']:>5.2f}")
     out += ["", "* best, not exact: the structure lies outside the model space (J above the "
-            "threshold)"]
+            "threshold);", "  '+support': the gap diagnosis grew it by a support spring, "
+            "used as the a priori model"]
+    for r in result["timeline"]:
+        g = r.get("gap")
+        if g and g["effect"] not in ("none", "unexplained"):
+            vals = ", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}"
+                             for k, v in g["parameters"].items())
+            out.append(f"  epoch {r['epoch']}: {g['effect']} ({vals}); held-out gap shrank "
+                       f"{100 * g['shrink_heldout']:.0f}%")
     if result["plots"]:
         out.append("plots: " + ", ".join(result["plots"]))
     return "\n".join(out)

@@ -124,7 +124,8 @@ def fig10(trials=10, noise_percent=10.0, seed=0):
         both, alone, models = [], [], {}
         for t in range(trials):
             measured = corrupt(exact, noise_percent, seed=seed + t)
-            res = identify(measured, truth=truth)
+            res = identify(measured, truth=truth, noise_freq=noise_percent / 100,
+                           noise_shape=noise_percent / 100)
             models[res["model"]] = models.get(res["model"], 0) + 1
             both.append(res["parameters"]["EF"])
             alone.append(parameter_only(measured, initial, truth=truth)["EF"])

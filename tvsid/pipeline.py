@@ -14,10 +14,9 @@ from dataclasses import replace
 
 import numpy as np
 
-from gap.effects import EFFECTS, fit_effect
+from gap import diagnose
 from models.beam import assemble
 from paramid import EquationError, ef, guyan
-from search.objectives import modal_objective
 
 from .identify import DEFAULT_THRESHOLD, identify_model
 
@@ -146,44 +145,27 @@ def errors(truth, positions, apriori, M, K):
             "EF_full": ef([true_fe.M, true_fe.K], [M, K])}
 
 
-def grow(beam, measured, J_best):
-    """When the best model of the space still misses the data: the effect of the library
-    that, added to it, explains the measurement best, if it at least halves J.
-
-    Returns ``(beam, gap)``: the augmented beam (or the same) and a description of the
-    effect (None when none halves J).
-    """
-    J = modal_objective(measured)
-    fits = []
-    for effect in EFFECTS:
-        try:
-            fits.append(fit_effect(effect, beam, measured, J))
-        except ValueError:  # not applicable to this beam (e.g. no free end there)
-            continue
-    if not fits:
-        return beam, None
-    best = min(fits, key=lambda f: f.J)
-    if best.J > 0.5 * J_best:
-        return beam, None
-    return best.beam, {**best.to_dict(), "J_before": J_best,
-                       "ranking": [f.to_dict() for f in sorted(fits, key=lambda f: f.J)]}
-
-
 def identify(measured, space="beam", *, strategy="best-first", threshold=DEFAULT_THRESHOLD,
-             truth=None, previous=None, kb=None, identifier=None):
+             truth=None, previous=None, kb=None, identifier=None, noise_freq=0.005,
+             noise_shape=0.05):
     """Model ID then parameter ID of one measurement.
 
     Model ID by search with heuristic estimates; when the structure lies outside the space
-    (J above the threshold) the best model is grown by the effect that explains the gap
-    (:func:`grow`); its FE matrices are the a priori model of the parameter ID.  Returns
-    the model identification of :func:`tvsid.identify.identify_model` with ``gap`` and
+    (J above the threshold) the gap between the best model and the data is diagnosed
+    (:func:`gap.diagnose`, with the stated noise) and, when an effect explains it, the
+    model is grown by that effect; its FE matrices are the a priori model of the
+    parameter ID.  Returns the model identification of
+    :func:`tvsid.identify.identify_model` with ``gap`` (the diagnosis, or None) and
     ``parameters`` (M, K identified; ``EF`` against ``truth`` when given).
     """
     model = identify_model(measured, space, strategy=strategy, threshold=threshold,
                            previous=previous, kb=kb)
     beam = apriori_beam(model["result"].frame, model["added_mass"])
     gap = None
-    if not model["exact"] and measured.shapes is not None:
-        beam, gap = grow(beam, measured, model["J"])
+    if not model["exact"] and measured.shapes is not None and measured.n_modes >= 3:
+        found = diagnose(beam, measured, noise_freq=noise_freq, noise_shape=noise_shape)
+        gap = found.to_dict()
+        if found.beam is not None:
+            beam = found.beam
     params = parameter_only(measured, beam, truth=truth, identifier=identifier)
     return {**model, "gap": gap, "apriori_beam": beam, "parameters": params}

@@ -58,8 +58,9 @@ class Tracker:
     """
 
     def __init__(self, space="beam", *, threshold=DEFAULT_THRESHOLD, strategy="best-first",
-                 journal=None, resume=False):
+                 journal=None, resume=False, noise_freq=0.005, noise_shape=0.05):
         self.space, self.threshold, self.strategy = space, threshold, strategy
+        self.noise = {"noise_freq": noise_freq, "noise_shape": noise_shape}
         self.kb = load_space(space)
         self.current = None  # a frame: the identified model with its estimates
         self.records = []
@@ -118,13 +119,14 @@ class Tracker:
                 self.kb.delete("current")
                 self.current = None
             res = identify(measured, self.space, strategy=self.strategy,
-                           threshold=self.threshold, truth=truth, kb=self.kb)
+                           threshold=self.threshold, truth=truth, kb=self.kb, **self.noise)
             params = res["parameters"]
             out = {k: res[k] for k in ("model", "boundary", "added_mass", "J", "evaluations",
                                        "exact", "path")}
             out["searched"] = True
             if res.get("gap"):
-                out["gap"] = {k: v for k, v in res["gap"].items() if k != "ranking"}
+                out["gap"] = {k: res["gap"][k] for k in ("effect", "location", "parameters",
+                                                           "shrink_heldout")}
             out["evaluations"] += j_current is not None  # the failed check of the old model
             self._adopt(res["model"], res["added_mass"])
         record = {"epoch": len(self.records) + 1, "time": time_s, "file": file, **out,

@@ -37,12 +37,15 @@ def _measured(name, noise=2.0, seed=5):
 
 def test_clspring_is_grown_by_a_support_spring():
     truth, measured = _measured("clamped_spring_supported")
-    res = identify(measured, truth=truth)
+    res = identify(measured, truth=truth, noise_freq=0.02, noise_shape=0.02)
     assert res["model"] == "cantilever" and not res["exact"]
     gap = res["gap"]
-    assert gap["effect"] == "support_flexibility" and gap["where"] == "right"
-    assert gap["value"] == pytest.approx(100.0, rel=0.2)  # the true spring: 100 N/m
-    assert gap["J"] < 0.5 * gap["J_before"]
+    assert gap["effect"] == "support_flexibility" and gap["parameters"]["end"] == "right"
+    assert gap["location"] == pytest.approx(truth.length)
+    stiffness = gap["parameters"]["stiffness (N/m or N m/rad)"]
+    assert stiffness == pytest.approx(100.0, rel=0.2)  # the true spring: 100 N/m
+    # the spring shows in the lowest modes (training); the held-out ones stay within noise
+    assert gap["gap_after"]["train"] < 0.5 * gap["gap_before"]["train"]
     spring = res["parameters"]["parameters"]["translational spring at 1.2 m"]
     assert spring == pytest.approx(100.0, rel=0.2)
 

@@ -1,0 +1,77 @@
+"""Where a nominal model misses the measurement: per mode, and along the structure.
+
+Glossary: chi_i, the gap of mode i in units of the stated noise,
+``chi_i^2 = (e_i / s_f)^2 + ((1 - MAC_i) / s_m)^2`` with e_i the relative frequency error,
+s_f the frequency noise and ``s_m = 2 s_shape^2`` (1 - MAC of shapes with relative
+noise s_shape on every sensor is of order s_shape^2).  A gap is ``sqrt(mean chi_i^2)``:
+near 1 when the model is right and only noise remains.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+
+from models.beam import assemble
+from models.modal import pair_modes
+
+__all__ = ["gap_terms", "mode_pairs", "residual_forces"]
+
+
+def mode_pairs(measured, model, modes):
+    """(measured index, model index, MAC or None) for the measured ``modes``."""
+    modes = list(modes)
+    if measured.shapes is not None and model.shapes is not None:
+        pairs = pair_modes(measured.shapes[:, modes], model.shapes)
+        return [(modes[i], j, m) for i, j, m in pairs]
+    return [(i, i, None) for i in modes if i < model.n_modes]
+
+
+def gap_terms(measured, model, modes, noise_freq, noise_shape):
+    """Per measured mode: (mode, relative frequency error, MAC, chi^2)."""
+    s_m = max(2 * noise_shape**2, 1e-8)
+    out = []
+    for i, j, m in mode_pairs(measured, model, modes):
+        e = (model.frequencies_hz[j] - measured.frequencies_hz[i]) / measured.frequencies_hz[i]
+        chi2 = (e / noise_freq) ** 2 + (0.0 if m is None else ((1 - m) / s_m) ** 2)
+        out.append((i, float(e), None if m is None else float(m), float(chi2)))
+    return out
+
+
+def residual_forces(nominal, measured, *, n_elements=40):
+    """Residual force profile along the beam and a position estimate.
+
+    Measured shapes are expanded through the nominal FE model (SEREP on the
+    interpolation of its DOFs to the sensors); the residual forces
+    ``R_j = (K - omega_j^2 M) phi_j`` are large where the model's stiffness or mass is
+    wrong.  Each mode's translational residuals are scaled to a largest magnitude of 1
+    and summed.  Returns ``(x nodes, profile, position, uncertainty)``; the uncertainty
+    is half the width of the profile above half its peak.
+    """
+    if measured.shapes is None:
+        return None
+    fe = assemble(nominal, n_elements)
+    T = fe.interpolation(measured.positions)
+    k = min(measured.n_modes, T.shape[0])
+    _, phi_a = scipy.linalg.eigh(fe.K, fe.M, subset_by_index=[0, min(k + 1, fe.n_dof) - 1])
+    coef = np.linalg.pinv(T @ phi_a) @ measured.shapes[:, :k]
+    phi = phi_a @ coef
+    full = np.zeros((2 * len(fe.nodes), k))
+    R = fe.K @ phi - fe.M @ phi * (measured.omega[:k] ** 2)[None, :]
+    full[fe.free] = R
+    w = np.abs(full[0::2])  # translational residuals at the nodes
+    w = w / np.maximum(w.max(axis=0, keepdims=True), 1e-300)
+    profile = w.sum(axis=1) / k
+    x = fe.nodes
+    i = int(np.argmax(profile))
+    above = np.flatnonzero(profile >= 0.5 * profile[i])
+    width = (x[above].max() - x[above].min()) / 2 if above.size else 0.0
+    # the weighted centre of the peak region around the maximum
+    lo, hi = i, i
+    while lo > 0 and profile[lo - 1] >= 0.5 * profile[i]:
+        lo -= 1
+    while hi < len(x) - 1 and profile[hi + 1] >= 0.5 * profile[i]:
+        hi += 1
+    sel = slice(lo, hi + 1)
+    position = float(np.sum(x[sel] * profile[sel]) / np.sum(profile[sel]))
+    return x, profile, position, float(max(width, (x[1] - x[0]) / 2))

@@ -1,0 +1,73 @@
+"""A 2-D plane-stress continuum model of a beam (scikit-fem): physics independent of the
+beam theories, for "measured" data where shear deformation and rotary inertia matter.
+
+The beam is a rectangle L x h meshed with biquadratic (Q2) quadrilaterals, thickness b,
+plane-stress Lame parameters.  A clamped end fixes both displacements over its whole
+edge; free ends are free.  Flexural modes are picked from the 2-D spectrum as those whose
+mid-line deflection u_y dominates u_x; shapes are u_y on the mid-line at the sensors.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse.linalg as spl
+
+from .modal import ModalData, normalize_shapes
+
+__all__ = ["plane_stress_modal_data"]
+
+
+def plane_stress_modal_data(beam, n_modes, positions, *, nx=120, ny=6,
+                            source="2-D plane stress (scikit-fem)"):
+    """Flexural modes of ``beam`` (clamped or free ends) from a 2-D continuum model."""
+    from skfem import Basis, BilinearForm, ElementQuad2, ElementVector, MeshQuad, asm, condense
+    from skfem.helpers import dot
+    from skfem.models.elasticity import lame_parameters, linear_elasticity
+
+    for side in ("left", "right"):
+        if getattr(beam, side) not in ("clamped", "free"):
+            raise ValueError(f"the continuum model takes clamped or free ends, not "
+                             f"{getattr(beam, side)!r} ({side})")
+    if beam.attachments or beam.segments or beam.axial_load:
+        raise ValueError("the continuum model is of the plain beam only")
+    L, h = beam.length, beam.height
+    mesh = MeshQuad.init_tensor(np.linspace(0, L, nx + 1), np.linspace(-h / 2, h / 2, ny + 1))
+    basis = Basis(mesh, ElementVector(ElementQuad2()), intorder=4)
+    lam, mu = lame_parameters(beam.youngs_modulus, beam.poisson_ratio)
+    thickness = beam.width
+    K = thickness * asm(linear_elasticity(2 * lam * mu / (lam + 2 * mu), mu), basis)
+
+    @BilinearForm
+    def mass(u, v, w):
+        return beam.density * thickness * dot(u, v)
+
+    M = asm(mass, basis)
+    fixed = []
+    for side, x0 in (("left", 0.0), ("right", L)):
+        if getattr(beam, side) == "clamped":
+            fixed.append(basis.get_dofs(lambda x, x0=x0: np.isclose(x[0], x0)).flatten())
+    D = np.concatenate(fixed) if fixed else np.array([], dtype=int)
+    n_want = 3 * n_modes + 6
+    if D.size:
+        Kc, Mc, _, interior = condense(K, M, D=D)
+    else:
+        Kc, Mc, interior = K, M, np.arange(K.shape[0])
+    w2, vec = spl.eigsh(Kc, n_want, Mc, sigma=-1.0, which="LM")
+    order = np.argsort(w2)
+    w2, vec = w2[order], vec[:, order]
+    full = np.zeros((K.shape[0], vec.shape[1]))
+    full[interior] = vec
+    mid = np.flatnonzero(np.isclose(mesh.p[1], 0.0))
+    mid = mid[np.argsort(mesh.p[0, mid])]
+    ux = full[basis.nodal_dofs[0, mid]]
+    uy = full[basis.nodal_dofs[1, mid]]
+    f = np.sqrt(np.clip(w2, 0, None)) / (2 * np.pi)
+    flexural = [j for j in range(len(f)) if f[j] > 1e-2 * f.max() * 1e-3 and
+                np.linalg.norm(uy[:, j]) > np.linalg.norm(ux[:, j])]
+    rigid_tol = 1e-3 * f[flexural].max() if flexural else 0
+    flexural = [j for j in flexural if f[j] > rigid_tol][:n_modes]
+    if len(flexural) < n_modes:
+        raise RuntimeError(f"found {len(flexural)} flexural modes of the {n_modes} asked")
+    xs = mesh.p[0, mid]
+    shapes = np.column_stack([np.interp(positions, xs, uy[:, j]) for j in flexural])
+    return ModalData(f[flexural], normalize_shapes(shapes), positions, source=source)

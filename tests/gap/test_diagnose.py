@@ -1,0 +1,91 @@
+"""The gap diagnosis on data from physics independent of the candidates it fits."""
+
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+
+from gap import diagnose, effect_space
+from gap.bench import cases, run_bench
+from models.beam import Beam
+from models.continuum import plane_stress_modal_data
+from models.modal import corrupt
+from models.transfer import transfer_modal_data
+
+BEAM = Beam(length=1.0, width=0.04, height=0.04, youngs_modulus=70e9, density=2700.0)
+X = np.linspace(0.0, 1.0, 11)
+
+
+def measured(truth, seed=1, shapes=True):
+    md = corrupt(transfer_modal_data(truth, 6, X), 0.5, shape_percent=3, seed=seed)
+    return md if shapes else md.without_shapes()
+
+
+def test_a_local_stiffness_loss_is_found_and_placed():
+    d = diagnose(BEAM, measured(BEAM.with_segment(0.55, 0.65, 0.4)), noise_shape=0.03)
+    assert d.effect == "local_stiffness_loss"
+    assert d.location == pytest.approx(0.6, abs=0.05)
+    assert d.parameters["factor on EI"] == pytest.approx(0.4, abs=0.1)
+    assert d.shrink_heldout > 0.7
+    assert set(d.to_dict()) == {"nominal", "modes_used", "gap_before", "where", "effect",
+                                "location", "parameters", "gap_after", "shrink_heldout",
+                                "ranking"}
+    assert d.modes_used == {"train": [1, 2, 3, 4], "heldout": [5, 6]}
+    assert {"mode", "freq_error", "mac"} == set(d.where["per_mode"][0])
+
+
+def test_no_effect_is_none_and_an_outside_effect_is_unexplained():
+    assert diagnose(BEAM, measured(BEAM), noise_shape=0.03).effect == "none"
+    taper = BEAM
+    for k in range(10):  # a linear taper: not in the library
+        s = 1.25 - 0.05 * k
+        taper = taper.with_segment(k / 10, (k + 1) / 10, stiffness_factor=s**3, mass_factor=s)
+    assert diagnose(BEAM, measured(taper), noise_shape=0.03).effect == "unexplained"
+
+
+def test_frequency_only_data_reports_what_cannot_be_told_apart():
+    # tip-mass ratio a on a cantilever and a root rotational spring K = 1/a: one spectrum
+    d = diagnose(BEAM, measured(BEAM.with_mass(1.0, 0.3 * BEAM.mass), shapes=False))
+    assert {d.effect, *[e.split("@")[0] for e in d.equivalent]} >= {"added_mass",
+                                                                   "support_flexibility"}
+
+
+def test_shear_deformation_from_a_2d_continuum():
+    deep = Beam(length=1.0, width=0.04, height=0.1, youngs_modulus=70e9, density=2700.0,
+                poisson_ratio=0.33)
+    md = corrupt(plane_stress_modal_data(deep, 6, X), 0.5, shape_percent=3, seed=2)
+    d = diagnose(deep, md, noise_shape=0.03)
+    assert d.effect == "shear_deformation" and d.shrink_heldout > 0.9
+
+
+def test_bad_input():
+    few = measured(BEAM).first(2)
+    with pytest.raises(ValueError, match="at least three modes"):
+        diagnose(BEAM, few)
+    with pytest.raises(ValueError, match="holdout"):
+        diagnose(BEAM, measured(BEAM), holdout=5)
+
+
+def test_the_library_is_a_net_of_frames():
+    kb = effect_space()
+    assert {f.get("family") for f in kb if f.get("family")} == {
+        "boundary", "mass", "stiffness", "section theory"}
+    assert kb["support_flexibility@right"].get("family") == "boundary"
+
+
+def test_suite_truths_come_from_independent_physics():
+    physics = {c.physics for c in cases()}
+    assert physics == {"transfer", "continuum", "timoshenko"}
+    assert {c.effect for c in cases()} >= {"support_flexibility", "added_mass",
+                                           "shear_deformation", "axial_load",
+                                           "local_stiffness_loss", "stiffness_scale", "none",
+                                           "unexplained"}
+
+
+@pytest.mark.slow
+def test_blind_subset():
+    with ThreadPoolExecutor(2) as pool:
+        result = run_bench(n_cases=10, seed=3, executor=pool)
+    assert result["accuracy"] >= 0.9, result["confusion"]
+    assert result["localization_error_max"] is None or result["localization_error_max"] < 0.1
+    assert result["median_shrink_heldout"] >= 0.7

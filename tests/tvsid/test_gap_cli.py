@@ -1,0 +1,82 @@
+"""tvsid gap and tvsid gap-bench on the command line."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from models.beam import Beam
+from models.io import write_modal
+from models.modal import corrupt
+from models.transfer import transfer_modal_data
+
+SPEC = """[beam]
+length = 1.2
+width = 0.019
+height = 0.0048
+youngs_modulus = 69e9
+density = 2710
+left = "clamped"
+right = "free"
+"""
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    d = tmp_path_factory.mktemp("gap")
+    (d / "beam.toml").write_text(SPEC)
+    truth = Beam(1.2, 0.019, 0.0048, 69e9, 2710).with_mass(0.8, 0.06)
+    md = corrupt(transfer_modal_data(truth, 6, np.linspace(0, 1.2, 11)), 0.5, shape_percent=3,
+                 seed=4)
+    write_modal(md, d / "measured.uff")
+    write_modal(md.first(2), d / "two.json")
+    return d
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "tvsid", *map(str, args)],
+                          capture_output=True, text=True)
+
+
+def test_gap_json_has_exactly_the_keys(files, tmp_path):
+    r = run("gap", "--beam", files / "beam.toml", "--measured", files / "measured.uff",
+            "--noise-shape", "0.03", "--json", "--plot", tmp_path)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert set(out) == {"nominal", "modes_used", "gap_before", "where", "effect", "location",
+                        "parameters", "gap_after", "shrink_heldout", "ranking"}
+    assert out["effect"] == "added_mass" and out["location"] == pytest.approx(0.8, abs=0.12)
+    assert set(out["where"]) == {"modes", "position", "per_mode"}
+    assert (tmp_path / "gap.png").exists()
+
+
+@pytest.mark.parametrize(("edit", "message"), [
+    (lambda s: s.replace('"free"', '"floating"'), "floating"),
+    (lambda s: s.replace("1.2", "-1.2"), "length"),
+    (lambda s: s.replace("[beam]", "[bridge]"), "[beam]"),
+])
+def test_gap_bad_beam_exits_2(files, tmp_path, edit, message):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(edit(SPEC))
+    r = run("gap", "--beam", bad, "--measured", files / "measured.uff")
+    assert r.returncode == 2 and message in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and r.stdout == ""
+
+
+def test_gap_too_few_modes_and_positions_outside(files, tmp_path):
+    r = run("gap", "--beam", files / "beam.toml", "--measured", files / "two.json")
+    assert r.returncode == 2 and "three modes" in r.stderr
+    short = tmp_path / "short.toml"
+    short.write_text(SPEC.replace("length = 1.2", "length = 0.5"))
+    r = run("gap", "--beam", short, "--measured", files / "measured.uff")
+    assert r.returncode == 2 and "outside the beam" in r.stderr
+
+
+@pytest.mark.slow
+def test_gap_bench_small(tmp_path):
+    r = run("gap-bench", "--cases", "3", "--seed", "1", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["cases"] == 3 and "confusion" in out and len(out["records"]) == 3

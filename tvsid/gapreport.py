@@ -1,0 +1,102 @@
+"""``tvsid gap`` and ``tvsid gap-bench``: the diagnosis as text, JSON and pictures."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["format_bench", "format_diagnosis", "plot_diagnosis"]
+
+
+def format_diagnosis(d):
+    out = [f"nominal: {d.nominal}",
+           f"modes: train {d.modes_used['train']}, held out {d.modes_used['heldout']}",
+           f"gap before (noise units): train {d.gap_before['train']:.2f}, held out "
+           f"{d.gap_before['heldout']:.2f}", "", f"{'mode':>4} {'freq error':>10} {'MAC':>7}"]
+    for p in d.where["per_mode"]:
+        mac = "-" if p["mac"] is None else f"{p['mac']:.4f}"
+        out.append(f"{p['mode']:>4} {100 * p['freq_error']:>9.3f}% {mac:>7}")
+    pos = d.where.get("position")
+    if pos:
+        out.append(f"residual forces peak at x = {pos['x']:.3f} m (+-{pos['uncertainty']:.3f})")
+    out += ["", f"effect: {d.effect}" + (f" at {d.location:.4g} m" if d.location is not None
+                                         else "")]
+    for k, v in d.parameters.items():
+        out.append(f"  {k}: {v:.5g}" if isinstance(v, float) else f"  {k}: {v}")
+    if d.equivalent:
+        out.append("  equivalent from frequencies alone: " + ", ".join(d.equivalent))
+    out.append(f"gap after: train {d.gap_after['train']:.2f}, held out "
+               f"{d.gap_after['heldout']:.2f}; held-out shrink {100 * d.shrink_heldout:.1f}%")
+    if d.ranking:
+        out += ["", "ranking (held-out gap after each candidate):"]
+        out += [f"  {r['effect']:<28} {r['heldout_after']:8.2f}" for r in d.ranking]
+    return "\n".join(out)
+
+
+def plot_diagnosis(d, folder):
+    """Per-mode error before/after, the localization along the beam, the ranking."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
+    modes = [p["mode"] for p in d.where["per_mode"]]
+    before = [100 * abs(p["freq_error"]) for p in d.where["per_mode"]]
+    after = [100 * abs(t[1]) for t in d.per_mode_after] or before
+    axes[0].bar(np.array(modes) - 0.2, before, 0.4, label="nominal")
+    axes[0].bar(np.array(modes[:len(after)]) + 0.2, after, 0.4, label=f"with {d.effect}")
+    axes[0].set_xlabel("mode")
+    axes[0].set_ylabel("|frequency error| (%)")
+    axes[0].set_yscale("log")
+    axes[0].legend(fontsize=7)
+    pos = d.where.get("position")
+    if d.profile is not None:
+        axes[1].plot(d.profile[0], d.profile[1], "k-", lw=1, label="residual forces")
+    if pos:
+        axes[1].axvspan(pos["x"] - pos["uncertainty"], pos["x"] + pos["uncertainty"],
+                        color="orange", alpha=0.3, label="residual-force estimate")
+    if d.location is not None:
+        axes[1].axvline(d.location, color="crimson", label=f"{d.effect} (fitted)")
+    axes[1].set_xlim(0, d.length)
+    axes[1].set_xlabel("x (m)")
+    axes[1].set_yticks([])
+    axes[1].legend(fontsize=7)
+    axes[1].set_title("where")
+    names = [r["effect"] for r in d.ranking][::-1]
+    axes[2].barh(names, [r["heldout_after"] for r in d.ranking][::-1])
+    axes[2].axvline(d.gap_before["heldout"], color="0.4", ls="--", label="nominal")
+    axes[2].set_xscale("log")
+    axes[2].set_xlabel("held-out gap after (noise units)")
+    axes[2].tick_params(axis="y", labelsize=7)
+    axes[2].legend(fontsize=7)
+    fig.tight_layout()
+    path = folder / "gap.png"
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def format_bench(result):
+    labels = list(result["confusion"])
+    short = {k: k.replace("_", " ")[:11] for k in labels}
+    out = [f"gap-bench: {result['cases']} blind cases; correct attributions "
+           f"{100 * result['accuracy']:.1f}%", "",
+           "confusion (rows: withheld truth, columns: diagnosis)",
+           " " * 24 + " ".join(f"{short[k]:>11}" for k in labels)]
+    for t in labels:
+        row = result["confusion"][t]
+        if sum(row.values()) == 0:
+            continue
+        out.append(f"{t:<24}" + " ".join(f"{row[p]:>11}" for p in labels))
+    le = result["localization_error_median"]
+    out += ["", "localization error (fraction of L): median "
+            + ("-" if le is None else f"{le:.4f}") + ", max "
+            + ("-" if le is None else f"{result['localization_error_max']:.4f}"),
+            "median held-out shrink: " + ("-" if result["median_shrink_heldout"] is None
+                                          else f"{100 * result['median_shrink_heldout']:.1f}%")
+            + f" (over the {result['shrink_cases']} cases with a held-out gap above noise)"]
+    return "\n".join(out)
