@@ -22,7 +22,7 @@ from search.net import discrimination_net
 from search.strategies import exhaustive
 
 from .effects import EFFECTS, effect_space, fit_effect, response_of
-from .localize import gap_terms, residual_forces
+from .localize import gap_terms, residual_forces, strain_energy_change
 
 __all__ = ["NONE_LEVEL", "Diagnosis", "diagnose"]
 
@@ -48,6 +48,7 @@ class Diagnosis:
     fits: list = field(default_factory=list, repr=False)
     beam: object = None  # the nominal beam grown by the effect found (None: none found)
     profile: tuple = None  # (x, residual-force profile) along the beam
+    strain_energy: tuple = None  # (element mid-points, modal strain energy change)
     length: float = None
 
     def to_dict(self):
@@ -110,6 +111,7 @@ def diagnose(nominal, measured, *, holdout=None, noise_freq=0.005, noise_shape=0
     growth = float(np.polyfit(np.arange(1, len(errs) + 1), errs, 1)[0])
     modes_used = {"train": [i + 1 for i in train], "heldout": [i + 1 for i in held]}
     profile = None if rf is None else (rf[0], rf[1], growth)
+    mse = strain_energy_change(nominal, measured)
     common = dict(nominal=_describe(nominal), modes_used=modes_used,
                   gap_before={"train": before[0], "heldout": before[1]}, where=where)
     total_before = _gap(measured, base, range(n), noise_freq, noise_shape)
@@ -117,7 +119,7 @@ def diagnose(nominal, measured, *, holdout=None, noise_freq=0.005, noise_shape=0
         return Diagnosis(**common, effect="none", location=None, parameters={},
                          gap_after={"train": before[0], "heldout": before[1]},
                          shrink_heldout=0.0, ranking=[], profile=profile,
-                         length=nominal.length)
+                         strain_energy=mse, length=nominal.length)
 
     def train_gap(md):
         return _gap(measured, md, train, noise_freq, noise_shape)
@@ -215,4 +217,4 @@ def diagnose(nominal, measured, *, holdout=None, noise_freq=0.005, noise_shape=0
                      per_mode_after=gap_terms(measured, after_md, range(n), noise_freq,
                                               noise_shape),
                      fits=fits, beam=None if name == "unexplained" else chosen.beam,
-                     profile=profile, length=nominal.length)
+                     profile=profile, strain_energy=mse, length=nominal.length)

@@ -15,7 +15,7 @@ import scipy.linalg
 from models.beam import assemble
 from models.modal import pair_modes
 
-__all__ = ["gap_terms", "mode_pairs", "residual_forces"]
+__all__ = ["gap_terms", "mode_pairs", "residual_forces", "strain_energy_change"]
 
 
 def mode_pairs(measured, model, modes):
@@ -75,3 +75,28 @@ def residual_forces(nominal, measured, *, n_elements=40):
     sel = slice(lo, hi + 1)
     position = float(np.sum(x[sel] * profile[sel]) / np.sum(profile[sel]))
     return x, profile, position, float(max(width, (x[1] - x[0]) / 2))
+
+
+def strain_energy_change(nominal, measured, *, n_elements=40):
+    """Modal strain energy change per element: for each mode, the fraction of strain
+    energy in element e of the measured shape (expanded through the nominal FE model as
+    in :func:`residual_forces`) minus that of the nominal mode, summed over modes.
+
+    Returns ``(element mid-points, change)``; a loss of stiffness in an element shows as
+    a positive change there (the measured shape bends more where the beam is weaker).
+    """
+    if measured.shapes is None:
+        return None
+    fe = assemble(nominal, n_elements)
+    T = fe.interpolation(measured.positions)
+    k = min(measured.n_modes, T.shape[0])
+    _, phi_a = scipy.linalg.eigh(fe.K, fe.M, subset_by_index=[0, k - 1])
+    phi = phi_a @ (np.linalg.pinv(T @ phi_a) @ measured.shapes[:, :k])
+    Ke = [fe.element_matrix(e) for e in range(len(fe.nodes) - 1)]
+
+    def fractions(v):
+        total = v @ fe.K @ v
+        return np.array([v @ K @ v for K in Ke]) / total
+
+    change = sum(fractions(phi[:, j]) - fractions(phi_a[:, j]) for j in range(k))
+    return 0.5 * (fe.nodes[:-1] + fe.nodes[1:]), change

@@ -13,13 +13,22 @@ def format_diagnosis(d):
     out = [f"nominal: {d.nominal}",
            f"modes: train {d.modes_used['train']}, held out {d.modes_used['heldout']}",
            f"gap before (noise units): train {d.gap_before['train']:.2f}, held out "
-           f"{d.gap_before['heldout']:.2f}", "", f"{'mode':>4} {'freq error':>10} {'MAC':>7}"]
+           f"{d.gap_before['heldout']:.2f}", "",
+           f"{'mode':>4} {'freq error':>10} {'MAC':>7} {'after: freq error':>18} {'MAC':>7}"]
+    after = {t[0] + 1: t for t in d.per_mode_after}
     for p in d.where["per_mode"]:
         mac = "-" if p["mac"] is None else f"{p['mac']:.4f}"
-        out.append(f"{p['mode']:>4} {100 * p['freq_error']:>9.3f}% {mac:>7}")
+        a = after.get(p["mode"])
+        a_f = "-" if a is None else f"{100 * a[1]:.3f}%"
+        a_m = "-" if a is None or a[2] is None else f"{a[2]:.4f}"
+        out.append(f"{p['mode']:>4} {100 * p['freq_error']:>9.3f}% {mac:>7} {a_f:>18} {a_m:>7}")
     pos = d.where.get("position")
     if pos:
         out.append(f"residual forces peak at x = {pos['x']:.3f} m (+-{pos['uncertainty']:.3f})")
+    if d.strain_energy is not None:
+        xm, change = d.strain_energy
+        out.append(f"largest modal strain energy gain in the element at x = "
+                   f"{xm[int(np.argmax(change))]:.3f} m")
     out += ["", f"effect: {d.effect}" + (f" at {d.location:.4g} m" if d.location is not None
                                          else "")]
     for k, v in d.parameters.items():
@@ -56,6 +65,10 @@ def plot_diagnosis(d, folder):
     pos = d.where.get("position")
     if d.profile is not None:
         axes[1].plot(d.profile[0], d.profile[1], "k-", lw=1, label="residual forces")
+    if d.strain_energy is not None:
+        xm, change = d.strain_energy
+        scale = max(np.abs(change).max(), 1e-300)
+        axes[1].plot(xm, change / scale, "b:", lw=1, label="strain energy change (scaled)")
     if pos:
         axes[1].axvspan(pos["x"] - pos["uncertainty"], pos["x"] + pos["uncertainty"],
                         color="orange", alpha=0.3, label="residual-force estimate")

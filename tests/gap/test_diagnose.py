@@ -27,6 +27,8 @@ def test_a_local_stiffness_loss_is_found_and_placed():
     assert d.location == pytest.approx(0.6, abs=0.05)
     assert d.parameters["factor on EI"] == pytest.approx(0.4, abs=0.1)
     assert d.shrink_heldout > 0.7
+    xm, change = d.strain_energy  # the weakened elements gain strain energy
+    assert xm[int(np.argmax(change))] == pytest.approx(0.6, abs=0.1)
     assert set(d.to_dict()) == {"nominal", "modes_used", "gap_before", "where", "effect",
                                 "location", "parameters", "gap_after", "shrink_heldout",
                                 "ranking"}
