@@ -12,10 +12,10 @@
 
 import json
 import sys
-import time
 
 import numpy as np
 import scipy.linalg
+from _timing import best_time
 
 from models.beam import Beam, assemble, fe_modal_data
 from models.exact import exact_modal_data, has_closed_form
@@ -27,12 +27,7 @@ MODELS = ["cantilever", "cantilever_tip_mass", "supported", "supported_added_mas
 
 
 def best(fn, repeat=5):
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+    return best_time(fn, repeat)[1]
 
 
 def lazy():

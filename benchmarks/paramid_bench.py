@@ -14,11 +14,11 @@ Target (issue 5): 100 DOF in under 1 s.
 
 import json
 import sys
-import time
 
 import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
+from _timing import best_time
 from scipy.optimize import least_squares
 
 from models.beam import Beam, assemble
@@ -61,12 +61,9 @@ def run(sizes=(10, 50, 100, 200)):
     rows = []
     for n in sizes:
         true, K0, lam, phi = problem(n)
-        t0 = time.perf_counter()
-        est = EquationError(regularization=1e-6).fit(lam, phi, true.M, K0)
-        t_ours = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        K_scipy = scipy_baseline(true, K0, lam, phi)
-        t_scipy = time.perf_counter() - t0
+        est, t_ours = best_time(lambda: EquationError(regularization=1e-6).fit(
+            lam, phi, true.M, K0), 1)  # noqa: B023 - called at once
+        K_scipy, t_scipy = best_time(lambda: scipy_baseline(true, K0, lam, phi), 1)  # noqa: B023
         rows.append({"dof": n, "modes": lam.size, "paramid_s": t_ours, "scipy_s": t_scipy,
                      "ratio": t_ours / t_scipy, "EF_paramid": ef(true.K, est.K_),
                      "EF_scipy": ef(true.K, K_scipy), "EF_apriori": ef(true.K, K0)})

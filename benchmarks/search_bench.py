@@ -15,7 +15,8 @@ C = n + (L - 1)(n - 1).
 
 import json
 import sys
-import time
+
+from _timing import best_time
 
 from search.net import regular_lazy_net
 from search.strategies import best_first, exhaustive
@@ -30,15 +31,6 @@ def objective(n, depth, target):
 
     goal = value(target)
     return lambda key: 1e-12 + abs(value(key) - goal)
-
-
-def best_time(fn, repeat):
-    out, best = None, float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return out, best
 
 
 def run(n=10, depths=range(2, 7), exhaustive_max=100_000):

@@ -357,8 +357,8 @@ def assemble(beam, n_elements=40, *, theory="euler", lumped=False, nodes=None):
     lumped : bool
         HRZ-lumped (diagonal) mass instead of the consistent mass.
     nodes : array, optional
-        Explicit node positions (m), from 0 to L, instead of the uniform mesh (attachment
-        and segment positions must be among them).
+        Explicit node positions (m), from 0 to L, instead of the uniform mesh; segments
+        must start and end at nodes, attachments may sit inside elements.
 
     Returns
     -------
@@ -383,13 +383,10 @@ def assemble(beam, n_elements=40, *, theory="euler", lumped=False, nodes=None):
         if (nodes.size < 2 or np.any(np.diff(nodes) <= 0) or abs(nodes[0]) > tol
                 or abs(nodes[-1] - beam.length) > tol):
             raise ValueError(f"nodes must increase from 0 to L = {beam.length} m")
-        needed = [a.position for a in beam.attachments] + [
-            x for sg in beam.segments for x in (sg.start, sg.end)]
         missing = [sg for sg in beam.segments
                    if min(np.min(abs(nodes - sg.start)), np.min(abs(nodes - sg.end))) > tol]
         if missing:
             raise ValueError(f"segments must start and end at nodes: {missing}")
-        del needed
     n = 2 * len(nodes)
     K, M = np.zeros((n, n)), np.zeros((n, n))
     lengths = np.diff(nodes)

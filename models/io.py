@@ -63,14 +63,19 @@ def _numbers(x, where, path, ndim):
     return a
 
 
-def read_json(path):
-    path = Path(path)
+def _parse(path, parse, kind):
+    """Read and parse a text file; errors name the file."""
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
+        return parse(Path(path).read_text(encoding="utf-8"))
     except OSError as exc:
         raise ModalDataError(f"{path}: cannot read ({exc.strerror})") from None
-    except (ValueError, UnicodeDecodeError) as exc:
-        raise ModalDataError(f"{path}: not valid JSON ({exc})") from None
+    except (ValueError, UnicodeDecodeError) as exc:  # TOMLDecodeError is a ValueError
+        raise ModalDataError(f"{path}: not valid {kind} ({exc})") from None
+
+
+def read_json(path):
+    path = Path(path)
+    data = _parse(path, json.loads, "JSON")
     if not isinstance(data, dict) or "frequencies_hz" not in data:
         raise ModalDataError(f"{path}: expected an object with 'frequencies_hz'")
     unknown = set(data) - {"frequencies_hz", "positions", "shapes", "damping_ratios"}
@@ -231,12 +236,7 @@ def read_beam(path):
     from .beam import Beam
 
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ModalDataError(f"{path}: cannot read ({exc.strerror})") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ModalDataError(f"{path}: not valid TOML ({exc})") from None
+    data = _parse(path, tomllib.loads, "TOML")
     spec = data.get("beam")
     if not isinstance(spec, dict):
         raise ModalDataError(f"{path}: expected a [beam] table")

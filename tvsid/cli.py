@@ -187,6 +187,14 @@ def _planned(name, issue):
     return run
 
 
+def _noise_args(parser):
+    """The stated measurement noise, which the gap diagnosis measures gaps against."""
+    parser.add_argument("--noise-freq", type=float, default=0.005,
+                        help="relative frequency noise of the measurement (default 0.005)")
+    parser.add_argument("--noise-shape", type=float, default=0.05,
+                        help="relative mode-shape noise (default 0.05)")
+
+
 def build_parser():
     parser = argparse.ArgumentParser(
         prog="tvsid",
@@ -213,10 +221,7 @@ def build_parser():
     g.add_argument("--measured", required=True, help="modal data: .uff/.unv or .json")
     g.add_argument("--holdout", type=int, default=None,
                    help="held-out modes, the highest (default: a third)")
-    g.add_argument("--noise-freq", type=float, default=0.005,
-                   help="relative frequency noise of the measurement (default 0.005)")
-    g.add_argument("--noise-shape", type=float, default=0.05,
-                   help="relative mode-shape noise (default 0.05)")
+    _noise_args(g)
     g.add_argument("--plot", default=None, help="folder for the pictures")
     g.add_argument("--json", action="store_true", help="print JSON on stdout")
     g.set_defaults(run=_gap)
@@ -239,10 +244,7 @@ def build_parser():
                        help="continue after the journal's last complete record")
     track.add_argument("--threshold", type=float, default=None,
                        help="J at or below which the current model is kept (default 0.2)")
-    track.add_argument("--noise-freq", type=float, default=0.005,
-                       help="relative frequency noise, for the gap diagnosis (default 0.005)")
-    track.add_argument("--noise-shape", type=float, default=0.05,
-                       help="relative mode-shape noise, for the gap diagnosis (default 0.05)")
+    _noise_args(track)
     track.add_argument("--json", action="store_true",
                        help="one JSON line per epoch on stdout")
     track.set_defaults(run=_track)
@@ -254,10 +256,7 @@ def build_parser():
                        choices=["best-first", "hill-climb", "exhaustive"])
     ident.add_argument("--threshold", type=float, default=None,
                        help="J at or below which a model is taken as exact (default 0.2)")
-    ident.add_argument("--noise-freq", type=float, default=0.005,
-                       help="relative frequency noise, for the gap diagnosis (default 0.005)")
-    ident.add_argument("--noise-shape", type=float, default=0.05,
-                       help="relative mode-shape noise, for the gap diagnosis (default 0.05)")
+    _noise_args(ident)
     ident.add_argument("--json", action="store_true", help="print JSON on stdout")
     ident.set_defaults(run=_identify)
     for name, (text, issue) in PLANNED.items():
