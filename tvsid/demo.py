@@ -92,8 +92,8 @@ def plot_timeline(timeline, folder):
     ax2.set_yscale("log")
     ax2.set_ylabel("EF (eq. 62)")
     ax2.set_xlabel("epoch")
-    ax2.set_xticks(epochs, [f"{r['epoch']}\n{r['model'].replace('_', ' ')}" for r in timeline],
-                   fontsize=6)
+    ax2.set_xticks(epochs, [f"{r['epoch']}: {r['model'].replace('_', ' ')}" for r in timeline],
+                   fontsize=7, rotation=35, ha="right")
     fig.tight_layout()
     path = folder / "timeline.png"
     fig.savefig(path, dpi=120)
