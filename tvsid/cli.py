@@ -32,17 +32,13 @@ def _demo(args):
 
 
 PAPER = {"fig8": "first frequencies and cantilever mode of Fig. 8",
-         "search": "Fig. 8's identification runs with 10% noise, per strategy"}
-PAPER["fig10"] = "EF with model + parameter ID against parameter ID alone"
-PAPER_PLANNED = {}
+         "search": "Fig. 8's identification runs with 10% noise, per strategy",
+         "fig10": "EF with model + parameter ID against parameter ID alone"}
 
 
 def _paper(args):
     from . import paper
 
-    if args.item in PAPER_PLANNED:
-        raise UsageError(f"'tvsid paper {args.item}' is not available in this version yet "
-                         f"(planned: issue {PAPER_PLANNED[args.item]})")
     if args.item == "fig8":
         result, text = paper.fig8(), paper.format_fig8
     elif args.item == "fig10":
@@ -208,7 +204,7 @@ def build_parser():
                       help="folder the plots are written to (default ./tvsid-demo)")
     demo.set_defaults(run=_demo)
     paper = sub.add_parser("paper", help="reproduce the paper's tables and figures")
-    paper.add_argument("item", choices=[*PAPER, *PAPER_PLANNED],
+    paper.add_argument("item", choices=list(PAPER),
                        help="; ".join(f"{k}: {v}" for k, v in PAPER.items()))
     paper.add_argument("--json", action="store_true", help="print JSON on stdout")
     paper.set_defaults(run=_paper)
