@@ -380,9 +380,10 @@ def assemble(beam, n_elements=40, *, theory="euler", lumped=False, nodes=None):
     else:
         nodes = np.asarray(nodes, dtype=float)
         tol = 1e-9 * beam.length
-        if (nodes.size < 2 or np.any(np.diff(nodes) <= 0) or abs(nodes[0]) > tol
+        if (nodes.size < 2 or np.any(np.diff(nodes) <= tol) or abs(nodes[0]) > tol
                 or abs(nodes[-1] - beam.length) > tol):
-            raise ValueError(f"nodes must increase from 0 to L = {beam.length} m")
+            raise ValueError(f"nodes must increase from 0 to L = {beam.length} m, each by "
+                             f"more than 1e-9 L")
         missing = [sg for sg in beam.segments
                    if min(np.min(abs(nodes - sg.start)), np.min(abs(nodes - sg.end))) > tol]
         if missing:

@@ -31,7 +31,12 @@ UFF_SUFFIXES = (".uff", ".unv")
 
 
 def read_modal(path, **options):
-    """Read modal data from a UFF (``.uff``, ``.unv``) or JSON (``.json``) file."""
+    """Read modal data from a UFF (``.uff``, ``.unv``) or JSON (``.json``) file.
+
+    A UFF file of FRFs (dataset 58, no 55) is read by :func:`models.frf.read_frf` and its
+    modes extracted by :func:`models.ema.extract_modes`; ``band`` and ``n_modes`` are
+    passed on.
+    """
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix in UFF_SUFFIXES:
@@ -132,8 +137,11 @@ def _sets(path):
     return sets if isinstance(sets, list) else [sets]
 
 
-def read_uff(path, *, component=3, positions=None):
+def read_uff(path, *, component=3, positions=None, band=None, n_modes=None):
     """Modal data from UFF datasets 55, positions from dataset 15 (or 2411).
+
+    A file with FRFs (dataset 58) and no dataset 55 gives the modes extracted from its FRFs
+    (in ``band``, ``n_modes`` of them; see :func:`models.ema.extract`).
 
     Parameters
     ----------
@@ -153,6 +161,13 @@ def read_uff(path, *, component=3, positions=None):
     if positions is not None:
         coords = {int(k): float(v) for k, v in positions.items()}
     modes = [s for s in sets if s.get("type") == 55]
+    if not modes and any(s.get("type") == 58 for s in sets):
+        from .ema import extract_modes
+        from .frf import read_frf
+
+        frfs = read_frf(path, direction=component if component <= 3 else None,
+                        positions=positions)
+        return extract_modes(frfs, band, n_modes)
     if not modes:
         raise ModalDataError(f"{path}: no dataset 55 (mode shapes) in the file")
     if not 1 <= component <= 6:

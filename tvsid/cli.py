@@ -13,7 +13,6 @@ log = logging.getLogger("tvsid")
 
 # subcommands that later issues fill: name -> (help, issue that builds it)
 PLANNED = {
-    "modes": ("extract modal data from measured FRFs (UFF 58)", 7),
     "bench": ("the performance report", 8),
 }
 
@@ -30,6 +29,9 @@ def _demo(args):
     print(json.dumps(result, indent=1, default=str) if args.json else format_demo(result))
     return 0
 
+
+MEASURED = ("modal data (.uff/.unv datasets 15 + 55, or .json), or a UFF file of FRFs "
+            "(dataset 58), whose modes are extracted first")
 
 PAPER = {"fig8": "first frequencies and cantilever mode of Fig. 8",
          "search": "Fig. 8's identification runs with 10% noise, per strategy",
@@ -62,7 +64,7 @@ def _gap(args):
     from .gapreport import format_diagnosis, plot_diagnosis
 
     beam = read_beam(args.beam)
-    measured = _read_measured(args.measured)
+    measured = _read_measured(args.measured, args)
     d = diagnose(beam, measured, holdout=args.holdout, noise_freq=args.noise_freq,
                  noise_shape=args.noise_shape)
     if args.plot:
@@ -120,7 +122,7 @@ def _track(args):
     for path in tqdm(todo, desc="tvsid track", unit="epoch", file=sys.stderr,
                      disable=None):
         try:
-            measured = _read_measured(path)
+            measured = _read_measured(path, args)
         except (ModalDataError, OSError) as exc:
             print(f"tvsid track: skipped: {exc}", file=sys.stderr)
             rec = tracker.skip(str(path), str(exc))
@@ -135,17 +137,47 @@ def _track(args):
     return 0
 
 
-def _read_measured(path):
+def _read_measured(path, args):
+    """Modal data from a file; from a UFF of FRFs (dataset 58), the extracted modes."""
     from models.io import read_modal
 
-    return read_modal(path)
+    return read_modal(path, band=args.band, n_modes=args.modes)
+
+
+def _modes(args):
+    from pathlib import Path
+
+    from models.ema import extract
+    from models.frf import read_frf
+    from models.io import write_modal
+
+    from .modesreport import format_extraction, plot_extraction
+
+    e = extract(read_frf(args.frf, direction=args.direction), args.band, args.modes)
+    if args.out:
+        write_modal(e.modal, args.out)
+        print(f"tvsid modes: {e.modal.n_modes} modes written to {args.out}", file=sys.stderr)
+    if args.plot:
+        plot_extraction(e, args.plot)
+        print(f"tvsid modes: plots written to {Path(args.plot)}", file=sys.stderr)
+    print(json.dumps(e.to_dict(), indent=1) if args.json else format_extraction(e))
+    return 0
+
+
+def _frf_args(parser):
+    """How modes are extracted when the measurement is a UFF file of FRFs (dataset 58)."""
+    parser.add_argument("--band", type=float, nargs=2, metavar=("LO", "HI"), default=None,
+                        help="FRFs: frequency band (Hz) the modes are sought in "
+                             "(default: all of it)")
+    parser.add_argument("--modes", type=int, default=None,
+                        help="FRFs: how many modes to keep (default: every stable one)")
 
 
 def _identify(args):
     from .identify import identify_model
     from .pipeline import identify
 
-    measured = _read_measured(args.measured)
+    measured = _read_measured(args.measured, args)
     if measured.shapes is not None and measured.positions is not None:
         out = identify(measured, args.space, strategy=args.strategy, threshold=args.threshold,
                        noise_freq=args.noise_freq, noise_shape=args.noise_shape)
@@ -214,7 +246,8 @@ def build_parser():
                        help="folder for fig10's bar chart (default ./tvsid-paper)")
     g = sub.add_parser("gap", help="diagnose the sim-to-real gap of a nominal beam model")
     g.add_argument("--beam", required=True, help="nominal beam spec (TOML, SI units)")
-    g.add_argument("--measured", required=True, help="modal data: .uff/.unv or .json")
+    g.add_argument("--measured", required=True, help=MEASURED)
+    _frf_args(g)
     g.add_argument("--holdout", type=int, default=None,
                    help="held-out modes, the highest (default: a third)")
     _noise_args(g)
@@ -241,13 +274,15 @@ def build_parser():
     track.add_argument("--threshold", type=float, default=None,
                        help="J at or below which the current model is kept (default 0.2)")
     _noise_args(track)
+    _frf_args(track)
     track.add_argument("--json", action="store_true",
                        help="one JSON line per epoch on stdout")
     track.set_defaults(run=_track)
     ident = sub.add_parser("identify", help="identify the model of one measurement")
     ident.add_argument("--space", default="beam",
                        help="'beam' (the paper's Fig. 7 space) or a knowledge-base file")
-    ident.add_argument("--measured", required=True, help="modal data: .uff/.unv or .json")
+    ident.add_argument("--measured", required=True, help=MEASURED)
+    _frf_args(ident)
     ident.add_argument("--strategy", default="best-first",
                        choices=["best-first", "hill-climb", "exhaustive"])
     ident.add_argument("--threshold", type=float, default=None,
@@ -255,6 +290,18 @@ def build_parser():
     _noise_args(ident)
     ident.add_argument("--json", action="store_true", help="print JSON on stdout")
     ident.set_defaults(run=_identify)
+    modes = sub.add_parser("modes", help="extract modal data from measured FRFs (UFF 58/58b)")
+    modes.add_argument("--frf", required=True, nargs="+", metavar="FILE",
+                       help="UFF files of FRFs (datasets 58 or 58b; nodes from dataset 15)")
+    _frf_args(modes)
+    modes.add_argument("--direction", type=int, default=None, choices=[1, 2, 3],
+                       help="the beam's transverse direction (default: the FRFs' one)")
+    modes.add_argument("--out", default=None,
+                       help="write the modes: .uff/.unv (datasets 15 + 55) or .json")
+    modes.add_argument("--plot", default=None,
+                       help="folder for the stabilization chart, FRF fit and mode shapes")
+    modes.add_argument("--json", action="store_true", help="print JSON on stdout")
+    modes.set_defaults(run=_modes)
     for name, (text, issue) in PLANNED.items():
         p = sub.add_parser(name, help=f"{text} (not yet available)")
         p.add_argument("--json", action="store_true", help="print JSON on stdout")

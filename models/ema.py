@@ -1,0 +1,239 @@
+"""Experimental modal analysis: measured FRFs -> modal data, on sdypy-EMA.
+
+Poles come from sdypy-EMA's LSCF estimator at model orders 2, 4, ..., 2 ``max_order``.
+The stable poles are then chosen automatically from that stabilization diagram, here
+rather than with sdypy's interactive chart or its ``select_closest_poles`` (which returns
+0 Hz for a window without a stable pole, silently):
+
+1. a pole is *physical* if it lies in the band with 0 < zeta < ``max_damping``, and
+   *stable* if the next lower order has a pole within ``tol_freq`` (relative) in frequency
+   and ``tol_damping`` (relative) in damping;
+2. stable poles are clustered by frequency across orders (a new cluster where the sorted
+   frequencies jump by more than 2 ``tol_freq``);
+3. a cluster is a mode if it is stable at ``min_orders`` or more orders; its frequency is the
+   median, its **uncertainty** the spread (standard deviation) across orders;
+4. with ``n_modes`` the most persistent clusters are kept (LSFD fits all of them), and too few is an error naming
+   the band; with ``near`` the cluster nearest each given frequency (within 10%) is taken,
+   and a frequency with none is an error naming its window.
+
+Modal constants come from sdypy-EMA's LSFD (with lower and upper residuals) on the chosen
+poles; real normal modes from its Gladwell-Ahmadian-Ismail rotation.  Every mode is
+checked before it is returned: frequency finite, positive and in the band, damping in
+(0, ``max_damping``), shape finite and not zero, and the FRFs rebuilt from the modes match
+the measured ones near each mode (correlation, per mode, reported).
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from .modal import ModalData, ModalDataError, normalize_shapes
+
+__all__ = ["ExtractionError", "Extraction", "extract", "extract_modes"]
+
+
+class ExtractionError(ModalDataError):
+    """Modes that cannot be extracted from the FRFs; the message names the band."""
+
+
+@dataclass(frozen=True, eq=False)
+class Extraction:
+    """The outcome of :func:`extract`: modal data and how it was obtained."""
+
+    modal: ModalData
+    uncertainty_hz: np.ndarray  # spread of each mode's frequency across model orders
+    stable_orders: np.ndarray  # at how many model orders each mode was stable
+    correlation: np.ndarray  # measured vs rebuilt FRFs around each mode
+    diagram: dict  # stabilization diagram: order, frequency, damping, stable per pole
+    reconstructed: np.ndarray  # FRFs rebuilt from the modes (accelerance)
+    frfs: object
+    band: tuple
+
+    def to_dict(self):
+        m = self.modal
+        return {"band_hz": list(self.band),
+                "frequencies_hz": m.frequencies_hz.tolist(),
+                "uncertainty_hz": self.uncertainty_hz.tolist(),
+                "damping_ratios": m.damping_ratios.tolist(),
+                "stable_orders": self.stable_orders.tolist(),
+                "frf_correlation": self.correlation.tolist(),
+                "positions": m.positions.tolist(),
+                "converted_from": list(self.frfs.converted_from)}
+
+
+def _diagram(model, band, max_damping, tol_freq, tol_damping):
+    rows = []  # (order index, pole index, f, zeta)
+    for j, poles in enumerate(model.all_poles):
+        poles = np.asarray(poles)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            f = abs(poles) / (2 * np.pi)
+            z = -poles.real / abs(poles)
+        ok = ((poles.imag > 0) & np.isfinite(f) & (f >= band[0]) & (f <= band[1])
+              & (z > 0) & (z < max_damping))
+        rows += [(j, i, f[i], z[i]) for i in np.flatnonzero(ok)]
+    d = np.array(rows, dtype=float).reshape(-1, 4)
+    stable = np.zeros(len(d), bool)
+    for k, (j, _, f, z) in enumerate(d):
+        prev = d[d[:, 0] == j - 1]
+        stable[k] = bool(np.any((abs(prev[:, 2] - f) < tol_freq * f)
+                                & (abs(prev[:, 3] - z) < tol_damping * z)))
+    return {"order": 2 * (d[:, 0].astype(int) + 1), "index": d[:, :2].astype(int),
+            "frequency_hz": d[:, 2], "damping": d[:, 3], "stable": stable}
+
+
+def _clusters(diagram, tol_freq, min_orders):
+    st = np.flatnonzero(diagram["stable"])
+    st = st[np.argsort(diagram["frequency_hz"][st])]
+    f = diagram["frequency_hz"][st]
+    cuts = np.flatnonzero(np.diff(f) > 2 * tol_freq * f[:-1]) + 1
+    out = []
+    for members in np.split(st, cuts):
+        if members.size == 0:
+            continue
+        orders = np.unique(diagram["order"][members])
+        if orders.size < min_orders:
+            continue
+        fm = diagram["frequency_hz"][members]
+        med = float(np.median(fm))
+        # representative: the highest-order member nearest the median
+        top = members[diagram["order"][members] == orders.max()]
+        rep = top[np.argmin(abs(diagram["frequency_hz"][top] - med))]
+        out.append({"frequency_hz": med, "spread_hz": float(np.std(fm)),
+                    "orders": int(orders.size), "rep": int(rep)})
+    return out
+
+
+def _choose(clusters, band, n_modes, near):
+    where = f"band {band[0]:g}-{band[1]:g} Hz"
+    if near is not None:
+        chosen = []
+        for fn in near:
+            c = [c for c in clusters if abs(c["frequency_hz"] - fn) <= 0.1 * fn]
+            if not c:
+                raise ExtractionError(f"no stable pole within 10% of {fn:g} Hz "
+                                      f"({0.9 * fn:.4g}-{1.1 * fn:.4g} Hz) in the {where}")
+            chosen.append(min(c, key=lambda c: abs(c["frequency_hz"] - fn)))
+        if len({id(c) for c in chosen}) < len(chosen):
+            raise ExtractionError(f"two of the frequencies {list(near)} pick the same pole "
+                                  f"in the {where}")
+    elif n_modes is not None:
+        if len(clusters) < n_modes:
+            found = ", ".join(f"{c['frequency_hz']:.4g}" for c in clusters) or "none"
+            raise ExtractionError(f"{n_modes} modes asked for, {len(clusters)} stable in the "
+                                  f"{where} (found: {found} Hz); widen the band, raise "
+                                  f"max_order or ask for fewer")
+        chosen = sorted(clusters, key=lambda c: -c["orders"])[:n_modes]
+    else:
+        chosen = clusters
+    if not chosen:
+        raise ExtractionError(f"no stable pole in the {where}")
+    return sorted(chosen, key=lambda c: c["frequency_hz"])
+
+
+def _correlation(H, R, freq, fn, zeta):
+    """Correlation of measured and rebuilt FRFs within 3 half-power bandwidths of a mode."""
+    half = max(3 * 2 * zeta * fn, 3 * (freq[1] - freq[0]))
+    k = (abs(freq - fn) <= half) & np.isfinite(R[0])
+    a, b = H[:, k].ravel(), R[:, k].ravel()
+    return float(abs(np.vdot(a, b)) ** 2 / (np.vdot(a, a).real * np.vdot(b, b).real))
+
+
+def extract(frfs, band=None, n_modes=None, *, near=None, max_order=40, tol_freq=0.01,
+            tol_damping=0.3, max_damping=0.2, min_orders=4, min_correlation=0.9):
+    """Modal data from FRFs by LSCF + automatic stabilization + LSFD; see the module text.
+
+    Parameters
+    ----------
+    frfs : models.frf.FRFs
+    band : (f_lo, f_hi), Hz
+        Where poles are sought and constants fitted.  Default: the whole axis.
+    n_modes : int, optional
+        Keep this many modes (the most persistent stable ones); default: every mode found.
+    near : list of float, optional
+        Approximate frequencies (Hz) of the wanted modes instead of ``n_modes``.
+    max_order : int
+        Highest LSCF model order / 2.
+    min_correlation : float
+        Measured vs rebuilt FRFs near each mode must correlate at least this well.
+    """
+    import sdypy.EMA as sdypy_ema
+
+    freq = frfs.frequencies_hz
+    band = (float(freq[0]), float(freq[-1])) if band is None else tuple(map(float, band))
+    where = f"band {band[0]:g}-{band[1]:g} Hz"
+    if not (freq[0] <= band[0] < band[1] <= freq[-1]):
+        raise ExtractionError(f"{frfs.source}: {where} must lie inside the FRFs' axis "
+                              f"{freq[0]:g}-{freq[-1]:g} Hz")
+    if n_modes is not None and (not isinstance(n_modes, int) or n_modes < 1):
+        raise ValueError(f"n_modes must be a positive integer, got {n_modes!r}")
+    # LSCF needs lines k df from 0 Hz.  sdypy pads the missing ones with
+    # np.arange(0, f[0], df), which can make one line too many (2.0 / 0.05 in floating
+    # point) and shifts every pole by df, silently: pad here, exactly.
+    df = (freq[-1] - freq[0]) / (freq.size - 1)
+    k0 = freq[0] / df
+    if not np.allclose(np.diff(freq), df, rtol=1e-6) or abs(k0 - round(k0)) > 1e-6:
+        raise ExtractionError(f"{frfs.source}: LSCF needs evenly spaced lines at multiples of "
+                              f"the spacing ({df:.6g} Hz); the axis starts at {freq[0]:.6g} Hz")
+    k0 = round(k0)
+    axis = np.concatenate([df * np.arange(k0), freq])
+    H = np.hstack([np.zeros((frfs.H.shape[0], k0), complex), frfs.H])
+    # sdypy cuts the data at `upper` by nearest line; pass the axis itself past the band
+    upper = min(band[1] + 2 * df, freq[-1])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        m = sdypy_ema.Model(frf=H, freq=axis, lower=band[0], upper=upper,
+                            pol_order_high=int(max_order), frf_form="accelerance")
+        m.get_poles("lscf", show_progress=False)
+    diagram = _diagram(m, band, max_damping, tol_freq, tol_damping)
+    if not diagram["stable"].any():
+        raise ExtractionError(f"{frfs.source}: no stable pole in the {where}")
+    clusters = _clusters(diagram, tol_freq, min_orders)
+    chosen = _choose(clusters, band, n_modes, near)
+    # LSFD on every mode of the band, so the modes kept are fitted beside their neighbours
+    fit = sorted(clusters, key=lambda c: c["frequency_hz"])
+    keep = [next(i for i, c in enumerate(fit) if c is k) for k in chosen]
+    m.pole_ind = np.array([diagram["index"][c["rep"]] for c in fit], dtype=int)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        R, A = m.get_constants(method="lsfd", f_lower=band[0], f_upper=band[1])
+        A = np.asarray(A)[:, keep]
+        normal = sdypy_ema.normal_modes.complex_to_normal_mode(A)
+    poles = np.array([m.all_poles[j][i] for j, i in m.pole_ind[keep]])
+    fn = abs(poles) / (2 * np.pi)
+    zeta = -poles.real / abs(poles)
+    # sdypy pads its axis with zero lines from 0 Hz and cuts it at `upper`: back to ours
+    R = np.asarray(R)[:, np.asarray(m.freq) >= freq[0] - 1e-9 * freq[-1]]
+    R = np.hstack([R, np.full((R.shape[0], freq.size - R.shape[1]), np.nan)])
+    normal = np.asarray(normal, float).reshape(len(frfs.nodes), len(chosen))
+    corr = np.array([_correlation(frfs.H, R, freq, f, z) for f, z in zip(fn, zeta,
+                                                                          strict=True)])
+    for j, (f, z) in enumerate(zip(fn, zeta, strict=True)):
+        label = f"{frfs.source}: mode {j + 1} of the {where}"
+        if not (np.isfinite(f) and band[0] <= f <= band[1] and f > 0):
+            raise ExtractionError(f"{label}: frequency {f!r} Hz outside the band")
+        if not 0 < z < max_damping:
+            raise ExtractionError(f"{label} ({f:.4g} Hz): damping ratio {z:.3g} not in "
+                                  f"(0, {max_damping})")
+        if not np.all(np.isfinite(A[:, j])) or np.linalg.norm(A[:, j]) == 0:
+            raise ExtractionError(f"{label} ({f:.4g} Hz): LSFD gave no modal constants")
+        if corr[j] < min_correlation:
+            raise ExtractionError(f"{label} ({f:.4g} Hz): the rebuilt FRFs match the "
+                                  f"measured ones only to {corr[j]:.2f} there (need "
+                                  f"{min_correlation}); noise or a spurious pole")
+    order = np.argsort(fn)
+    modal = ModalData(fn[order], normalize_shapes(normal[:, order]), frfs.positions,
+                      zeta[order], source=f"modes of {frfs.source}")
+    return Extraction(modal, np.array([c["spread_hz"] for c in chosen])[order],
+                      np.array([c["orders"] for c in chosen])[order], corr[order], diagram,
+                      R, frfs, band)
+
+
+def extract_modes(frfs, band=None, n_modes=None, **options):
+    """:class:`ModalData` (frequencies, real normal mode shapes, damping) from FRFs.
+
+    The frequency uncertainties and the stabilization diagram are in :func:`extract`.
+    """
+    return extract(frfs, band, n_modes, **options).modal

@@ -1,0 +1,205 @@
+"""FRFs -> modes: UFF 58/58b through pyuff, LSCF/LSFD extraction, guards, bad files.
+
+The FRFs are synthesised by a direct frequency-response solve of a 100-element Timoshenko
+model with damping, 1% complex noise on every spectral line, then written and read as
+UFF 58; the reference modes are that model's own eigensolution (undamped, or the complex
+state-space one for non-proportional damping).  What is checked is the extraction.
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pyuff
+import pytest
+import scipy.linalg
+
+from models.beam import Beam, assemble
+from models.ema import ExtractionError, extract, extract_modes
+from models.frf import FRFs, frf_of, rayleigh, read_frf, write_frf
+from models.io import read_modal
+from models.modal import ModalDataError, mac
+
+SAMPLES = Path(__file__).parents[3] / "shared" / "data" / "uff-samples"
+needs_samples = pytest.mark.skipif(not SAMPLES.is_dir(), reason="shared/ UFF samples absent")
+
+BEAM = Beam(length=1.0, width=0.025, height=0.006, youngs_modulus=70e9, density=2700)
+NODES = np.linspace(0, 1.0, 101)
+SENSORS = NODES[10::10]  # 10 accelerometers, x = 0.1..1.0 m
+FREQ = np.arange(2.0, 420.0, 0.05)
+
+
+def _truth(fe, n=5):
+    w2, V = scipy.linalg.eigh(fe.K, fe.M)
+    return np.sqrt(w2[:n]) / (2 * np.pi), fe.interpolation(SENSORS) @ V[:, :n]
+
+
+@pytest.fixture(scope="module")
+def cantilever():
+    fe = assemble(BEAM, 100, theory="timoshenko", nodes=NODES)
+    f0, shapes = _truth(fe)
+    C = rayleigh(fe.M, fe.K, 0.01, f0[0], f0[4])
+    frfs = frf_of(fe, SENSORS, 1.0, FREQ, C=C, noise=0.01, rng=7)
+    return fe, f0, shapes, frfs
+
+
+@pytest.mark.parametrize("binary", [False, True], ids=["58", "58b"])
+def test_first_five_modes_through_uff58(cantilever, tmp_path, binary):
+    _, f0, shapes, frfs = cantilever
+    path = tmp_path / "frf.uff"
+    write_frf(frfs, path, binary=binary)
+    back = read_frf(path)
+    assert np.allclose(back.H, frfs.H, rtol=1e-9, atol=0)  # %20.11e in ASCII
+    assert back.reference == (10, 3) and back.driving_point == 9
+    e = extract(back, (3.0, 400.0), n_modes=5)
+    md = e.modal
+    assert np.all(abs(md.frequencies_hz / f0 - 1) < 0.005)
+    assert np.all(np.diag(mac(md.shapes, shapes)) > 0.98)
+    assert np.all(e.uncertainty_hz < 0.005 * f0) and np.all(e.correlation > 0.99)
+    # Rayleigh damping: zeta = a/(2w) + b w/2 with 1% at modes 1 and 5, less between
+    assert md.damping_ratios[0] == pytest.approx(0.01, rel=0.15)
+    assert md.damping_ratios[4] == pytest.approx(0.01, rel=0.15)
+    assert np.all(md.damping_ratios[1:4] < 0.01)
+
+
+def test_receptance_and_mobility_files_are_converted(cantilever, tmp_path):
+    _, _, _, frfs = cantilever
+    half = len(frfs.nodes) // 2
+    parts = []
+    for k, form in enumerate(["receptance", "mobility"]):
+        rows = slice(0, half) if k == 0 else slice(half, None)
+        part = FRFs(frfs.frequencies_hz, frfs.H[rows], frfs.nodes[rows],
+                    frfs.positions[rows], frfs.reference)
+        write_frf(part, tmp_path / f"{form}.uff", form=form)
+        parts.append(tmp_path / f"{form}.uff")
+    back = read_frf(parts)
+    assert back.converted_from == ("mobility", "receptance")
+    assert np.allclose(back.H, frfs.H, rtol=1e-9)
+
+
+def test_modes_read_directly_from_a_file_of_frfs(cantilever, tmp_path):
+    _, f0, _, frfs = cantilever
+    write_frf(frfs, tmp_path / "frf.uff")
+    md = read_modal(tmp_path / "frf.uff", band=(3.0, 400.0), n_modes=5)
+    assert np.all(abs(md.frequencies_hz / f0 - 1) < 0.005)
+
+
+def test_non_proportional_damping(tmp_path):
+    """A dashpot at 0.3 L makes the modes complex; the truth is the state-space solution."""
+    fe = assemble(BEAM, 100, theory="timoshenko", nodes=NODES)
+    f0, _ = _truth(fe)
+    C = rayleigh(fe.M, fe.K, 0.002, f0[0], f0[4])
+    t = fe.interpolation([0.3])[0]
+    C = C + 3.0 * np.outer(t, t)  # 3 N s/m: zeta of 1-5% on the first modes
+    n = fe.n_dof
+    A = np.block([[C, fe.M], [fe.M, np.zeros_like(fe.M)]])
+    B = np.block([[fe.K, np.zeros_like(fe.K)], [np.zeros_like(fe.M), -fe.M]])
+    lam, psi = scipy.linalg.eig(-B, A)
+    keep = np.flatnonzero(lam.imag > 1e-6)
+    keep = keep[np.argsort(abs(lam[keep]))][:5]
+    lam = lam[keep]
+    modes = fe.interpolation(SENSORS) @ psi[:n, keep]
+    phase = np.angle(modes * np.exp(-1j * np.angle(modes[-1])))
+    assert np.max(abs(np.sin(phase))) > 0.01  # the modes are complex, not real
+    frfs = frf_of(fe, SENSORS, 1.0, FREQ, C=C, noise=0.01, rng=3)
+    write_frf(frfs, tmp_path / "damped.uff")
+    e = extract(read_frf(tmp_path / "damped.uff"), (3.0, 400.0), n_modes=5)
+    fn, zeta = abs(lam) / (2 * np.pi), -lam.real / abs(lam)
+    assert np.all(abs(e.modal.frequencies_hz / fn - 1) < 0.005)
+    assert e.modal.damping_ratios == pytest.approx(zeta, rel=0.1)
+    assert np.all(np.diag(mac(e.modal.shapes, modes)) > 0.98)
+
+
+def test_guards_name_the_band(cantilever):
+    _, f0, _, frfs = cantilever
+    with pytest.raises(ExtractionError, match=r"8 modes asked for, 5 stable in the band 3-400"):
+        extract(frfs, (3.0, 400.0), n_modes=8)
+    with pytest.raises(ExtractionError, match=r"no stable pole within 10% of 200 Hz "
+                                              r"\(180-220 Hz\) in the band 3-400 Hz"):
+        extract(frfs, (3.0, 400.0), near=[f0[0], 200.0])
+    picked = extract_modes(frfs, (3.0, 400.0), near=[f0[1], f0[3]])
+    assert picked.frequencies_hz == pytest.approx(f0[[1, 3]], rel=0.005)
+    with pytest.raises(ExtractionError, match="must lie inside the FRFs' axis"):
+        extract(frfs, (0.5, 400.0))
+    noise = FRFs(frfs.frequencies_hz, np.random.default_rng(0).standard_normal(frfs.H.shape)
+                 * (1 + 1j), frfs.nodes, frfs.positions, frfs.reference)
+    with pytest.raises(ExtractionError, match="band 3-400 Hz"):
+        extract(noise, (3.0, 400.0), n_modes=3)
+
+
+def _write58(path, rows, coords=True, over=None):
+    sets = []
+    if coords:
+        n = np.array([r[0] for r in rows])
+        sets.append(pyuff.prepare_15(node_nums=n, def_cs=np.ones(n.size, int),
+                                     disp_cs=np.ones(n.size, int), color=np.ones(n.size, int),
+                                     x=n * 0.1, y=0.0 * n, z=0.0 * n, return_full_dict=True))
+    for node, x, data in rows:
+        d = dict(binary=0, func_type=4, rsp_node=node, rsp_dir=3, ref_node=1, ref_dir=3,
+                 ord_data_type=6, num_pts=x.size, abscissa_spacing=1, abscissa_min=x[0],
+                 abscissa_inc=x[1] - x[0], abscissa_spec_data_type=18,
+                 ordinate_spec_data_type=12, orddenom_spec_data_type=13, data=data, x=x,
+                 id1="t", rsp_ent_name="b", ref_ent_name="b", ver_num=0, load_case_id=0,
+                 z_axis_value=0.0, z_axis_spec_data_type=0)
+        d.update((over or {}).get(node, {}))
+        sets.append(pyuff.prepare_58(**d))
+    pyuff.UFF(str(path)).write_sets(sets, mode="overwrite")
+    return path
+
+
+def _line(n=64, f0=1.0):
+    x = f0 + 0.5 * np.arange(n)
+    return x, (1 + 1j) / (x + 1.0)
+
+
+def test_malformed_files_name_the_file(tmp_path):
+    x, h = _line()
+    a = _write58(tmp_path / "a.uff", [(1, x, h)])
+    b = _write58(tmp_path / "b.uff", [(2, *_line(64, 2.0))])
+    with pytest.raises(ModalDataError, match=r"b\.uff: dataset 58 #1 \(node 2\) has another "
+                                             r"frequency axis .* than .*a\.uff"):
+        read_frf([a, b])
+    bad = h.copy()
+    bad[5] = 0.0  # pyuff writes NaN as 0; put it in the text as a logger would
+    nan = _write58(tmp_path / "nan.uff", [(1, x, bad)])
+    text = nan.read_text().replace("   0.00000000000e+00" * 2, f"{'NaN':>20}" * 2, 1)
+    nan.write_text(text)
+    with pytest.raises(ModalDataError, match=r"nan\.uff: dataset 58 #1 .* NaN or infinite "
+                                             r"values at 3.5 Hz"):
+        read_frf(nan)
+    with pytest.raises(ModalDataError, match=r"noref\.uff: .* no reference"):
+        read_frf(_write58(tmp_path / "noref.uff", [(1, x, h)], over={1: dict(ref_node=0,
+                                                                           ref_dir=0)}))
+    with pytest.raises(ModalDataError, match=r"tworef\.uff: .* reference \(2, 3\).* one "
+                                             r"reference \(SIMO\)"):
+        read_frf(_write58(tmp_path / "tworef.uff", [(1, x, h), (2, x, h)],
+                          over={2: dict(ref_node=2)}))
+    with pytest.raises(ModalDataError, match=r"dirs\.uff: FRFs in directions \[2, 3\]"):
+        read_frf(_write58(tmp_path / "dirs.uff", [(1, x, h), (2, x, h)],
+                          over={2: dict(rsp_dir=2)}))
+    with pytest.raises(ModalDataError, match=r"real\.uff: .* real-valued ordinates"):
+        read_frf(_write58(tmp_path / "real.uff", [(1, x, h.real)], over={1: dict(
+            ord_data_type=4)}))
+    with pytest.raises(ModalDataError, match=r"unit\.uff: .* ordinate data type 1 is not"):
+        read_frf(_write58(tmp_path / "unit.uff", [(1, x, h)],
+                          over={1: dict(ordinate_spec_data_type=1)}))
+    with pytest.raises(ModalDataError, match=r"twice\.uff: two FRFs for node 1"):
+        read_frf(_write58(tmp_path / "twice.uff", [(1, x, h), (1, x, h)]))
+    with pytest.raises(ModalDataError, match=r"nocoord\.uff: node\(s\) \[1\] have no "
+                                             r"coordinates"):
+        read_frf(_write58(tmp_path / "nocoord.uff", [(1, x, h)], coords=False))
+    assert read_frf(tmp_path / "nocoord.uff", positions={1: 0.25}).positions.tolist() == [0.25]
+    with pytest.raises(ModalDataError, match=r"modes\.uff: no dataset 58"):
+        from models.io import write_uff
+        from models.modal import ModalData
+
+        write_uff(ModalData([1.0], [[1.0]], [0.5]), tmp_path / "modes.uff")
+        read_frf(tmp_path / "modes.uff")
+
+
+@needs_samples
+@pytest.mark.parametrize("name", ["Sample_UFF58_ascii.uff", "Sample_UFF58b_bin.uff"])
+def test_real_uff58_exports_are_read_and_refused_for_what_they_are(name):
+    """The samples hold a microphone's time record (function type 1), not an FRF."""
+    with pytest.raises(ModalDataError, match=rf"{name}: dataset 58 #1 \(response node 0 dir "
+                                             rf"1\) is function type 1 \(time response\)"):
+        read_frf(SAMPLES / name)
