@@ -12,9 +12,13 @@ rather than with sdypy's interactive chart or its ``select_closest_poles`` (whic
    frequencies jump by more than 2 ``tol_freq``);
 3. a cluster is a mode if it is stable at ``min_orders`` or more orders; its frequency is the
    median, its **uncertainty** the spread (standard deviation) across orders;
-4. with ``n_modes`` the most persistent clusters are kept (LSFD fits all of them), and too few is an error naming
-   the band; with ``near`` the cluster nearest each given frequency (within 10%) is taken,
-   and a frequency with none is an error naming its window.
+4. with ``n_modes`` the most persistent clusters are kept (LSFD fits all of them), and
+   too few is an error naming the band; with ``near`` the cluster nearest each given
+   frequency (within 10%) is taken, and a frequency with none is an error naming its window.
+
+sdypy-EMA's own padding of the lines below the first one (``np.arange(0, f0, df)``) can
+add one line too many in floating point and shift every pole by one line (1% at 5 Hz with
+0.05 Hz lines, seen here); the lines are padded here instead.
 
 Modal constants come from sdypy-EMA's LSFD (with lower and upper residuals) on the chosen
 poles; real normal modes from its Gladwell-Ahmadian-Ismail rotation.  Every mode is

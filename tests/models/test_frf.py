@@ -9,8 +9,8 @@ state-space one for non-proportional damping).  What is checked is the extractio
 from pathlib import Path
 
 import numpy as np
-import pyuff
 import pytest
+import pyuff
 import scipy.linalg
 
 from models.beam import Beam, assemble
