@@ -75,3 +75,11 @@ def test_modes_text_and_bad_input(frf_file, tmp_path, capsys):
     assert len(err.splitlines()) == 1 and "9 modes asked for" in err and "band 1-170" in err
     assert main(["modes", "--frf", str(tmp_path / "none.uff")]) == 2
     assert "none.uff: cannot read" in capsys.readouterr().err
+
+
+def test_track_takes_frf_files(frf_file, tmp_path, capsys):
+    path, _ = frf_file
+    assert main(["track", "--stream", str(path), "--band", "1", "170", "--modes", "5",
+                 "--journal", str(tmp_path / "j.jsonl"), "--json"]) == 0
+    rec = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert rec["model"] == "cantilever_tip_mass" and rec["file"] == str(path)
