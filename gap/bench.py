@@ -145,17 +145,32 @@ def run_case(case, seed=0, executor=None):
             "gap_after_heldout": d.gap_after["heldout"], "parameters": d.parameters}
 
 
-def run_bench(n_cases=None, seed=0, executor=None, progress=None):
-    """Run the suite (or a seeded subset of ``n_cases``); returns the records and summary."""
+def run_bench(n_cases=None, seed=0, executor=None, progress=None, parallel="candidates"):
+    """Run the suite (or a seeded subset of ``n_cases``); returns the records and summary.
+
+    ``executor`` (a concurrent.futures Executor) fits each case's candidates concurrently
+    (``parallel="candidates"``) or runs whole cases concurrently (``parallel="cases"``,
+    for a Dask cluster); the records are those of the serial run either way.
+    """
+    if parallel not in ("candidates", "cases"):
+        raise ValueError(f"parallel must be 'candidates' or 'cases', got {parallel!r}")
     suite = cases()
     if n_cases is not None and n_cases < len(suite):
         rng = np.random.default_rng(seed)
         suite = [suite[i] for i in sorted(rng.choice(len(suite), n_cases, replace=False))]
+    seeds = [seed + k for k in range(len(suite))]
+    if executor is not None and parallel == "cases":
+        futures = [executor.submit(run_case, case, s) for case, s in zip(suite, seeds,
+                                                                          strict=True)]
+        results = (f.result() for f in futures)
+    else:
+        results = (run_case(case, s, executor=executor) for case, s in zip(suite, seeds,
+                                                                            strict=True))
     records = []
-    for k, case in enumerate(suite):
-        records.append(run_case(case, seed=seed + k, executor=executor))
+    for record in results:
+        records.append(record)
         if progress is not None:
-            progress(records[-1])
+            progress(record)
     return {"records": records, **summarize(records)}
 
 

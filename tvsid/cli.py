@@ -61,12 +61,14 @@ def _gap(args):
     from gap import diagnose
     from models.io import read_beam
 
+    from .distributed import executor
     from .gapreport import format_diagnosis, plot_diagnosis
 
     beam = read_beam(args.beam)
     measured = _read_measured(args.measured, args)
-    d = diagnose(beam, measured, holdout=args.holdout, noise_freq=args.noise_freq,
-                 noise_shape=args.noise_shape)
+    with executor(args.scheduler, args.workers) as ex:
+        d = diagnose(beam, measured, holdout=args.holdout, noise_freq=args.noise_freq,
+                     noise_shape=args.noise_shape, executor=ex)
     if args.plot:
         path = plot_diagnosis(d, args.plot)
         print(f"tvsid gap: plots written to {path}", file=sys.stderr)
@@ -81,29 +83,29 @@ def _gap_bench(args):
 
     from gap.bench import cases, run_bench
 
+    from .distributed import executor
     from .gapreport import format_bench
 
     total = min(args.cases or len(cases()), len(cases()))
     bar = tqdm(total=total, desc="tvsid gap-bench", unit="case", file=sys.stderr,
                disable=None)
-    with ThreadPoolExecutor(2) as pool:
-        result = run_bench(args.cases, seed=args.seed, executor=pool,
-                           progress=lambda r: bar.update(1))
+    with executor(args.scheduler, args.workers) as ex:
+        if ex is None:  # in-process: each case's candidates on two threads
+            with ThreadPoolExecutor(2) as pool:
+                result = run_bench(args.cases, seed=args.seed, executor=pool,
+                                   progress=lambda r: bar.update(1))
+        else:  # on Dask: whole cases on the workers
+            result = run_bench(args.cases, seed=args.seed, executor=ex, parallel="cases",
+                               progress=lambda r: bar.update(1))
     bar.close()
     print(json.dumps(result, indent=1) if args.json else format_bench(result))
     return 0
 
 
-def _track(args):
+def _stream_files(stream):
     from pathlib import Path
 
-    from tqdm import tqdm
-
-    from models.modal import ModalDataError
-
-    from .tracker import Tracker
-
-    src = Path(args.stream)
+    src = Path(stream)
     if src.is_dir():
         files = sorted(p for p in src.iterdir() if p.is_file() and not p.name.startswith("."))
     elif src.is_file():
@@ -112,28 +114,79 @@ def _track(args):
         raise UsageError(f"{src}: no such file or folder")
     if not files:
         raise UsageError(f"{src}: the folder holds no measurement files")
-    tracker = Tracker(args.space, threshold=args.threshold, journal=args.journal,
-                      resume=args.resume, noise_freq=args.noise_freq,
-                      noise_shape=args.noise_shape)
-    todo = files[tracker.done:]
-    if args.resume and tracker.done:
-        print(f"tvsid track: resuming after epoch {tracker.done} of {len(files)}",
-              file=sys.stderr)
-    for path in tqdm(todo, desc="tvsid track", unit="epoch", file=sys.stderr,
-                     disable=None):
-        try:
-            measured = _read_measured(path, args)
-        except (ModalDataError, OSError) as exc:
-            print(f"tvsid track: skipped: {exc}", file=sys.stderr)
-            rec = tracker.skip(str(path), str(exc))
-        else:
-            rec = tracker.step(measured, file=str(path))
+    return files
+
+
+def _track(args):
+    from functools import partial
+    from pathlib import Path
+
+    from tqdm import tqdm
+
+    from models.io import read_modal
+
+    from .distributed import executor
+    from .tracker import read_journal, track_files
+
+    streams = [_stream_files(s) for s in args.stream]
+    names = [Path(s).stem if Path(s).is_file() else Path(s).name for s in args.stream]
+    if len(set(names)) < len(names):
+        raise UsageError(f"two streams share a name: {names}")
+    journal = Path(args.journal)
+    journals = ([journal] if len(streams) == 1 else
+                [journal.with_name(f"{journal.stem}-{n}{journal.suffix}") for n in names])
+    options = {"space": args.space, "threshold": args.threshold, "resume": args.resume,
+               "noise_freq": args.noise_freq, "noise_shape": args.noise_shape,
+               "read": partial(read_modal, band=args.band, n_modes=args.modes)}
+    several = len(streams) > 1
+
+    def show(rec, path, name=None):
+        if name is not None:
+            rec = {"structure": name, **rec}
+        if "error" in rec:
+            print(f"tvsid track: skipped: {rec['error']}", file=sys.stderr)
         if args.json:
             print(json.dumps(rec), flush=True)
         elif "error" not in rec:
-            tqdm.write(f"{rec['epoch']:>3} {path.name:<30} {rec['model']:<24} "
+            who = f"{name:<12} " if name is not None else ""
+            tqdm.write(f"{who}{rec['epoch']:>3} {Path(path).name:<30} {rec['model']:<24} "
                        f"J={rec['J']:.4f} C={rec['evaluations']} "
                        f"{'searched' if rec['searched'] else 'kept'}", file=sys.stdout)
+
+    for files, j in zip(streams, journals, strict=True):
+        done = len(read_journal(j)[0]) if args.resume else 0
+        if done:
+            print(f"tvsid track: {j}: resuming after epoch {done} of {len(files)}",
+                  file=sys.stderr)
+    with executor(args.scheduler, args.workers) as ex:
+        if not several:  # one structure: epochs in order, children through the executor
+            bar = tqdm(total=len(streams[0]), desc="tvsid track", unit="epoch",
+                       file=sys.stderr, disable=None)
+            bar.update(len(read_journal(journals[0])[0]) if args.resume else 0)
+
+            def one(rec, path):
+                show(rec, path)
+                bar.update(1)
+
+            track_files(streams[0], journal=journals[0], executor=ex, on_epoch=one,
+                        **options)
+            bar.close()
+            return 0
+        # several structures: each is one task (concurrent on a cluster)
+        bar = tqdm(total=len(streams), desc="tvsid track", unit="structure",
+                   file=sys.stderr, disable=None)
+        if ex is None:
+            runs = (track_files(f, journal=j, **options) for f, j in zip(streams, journals,
+                                                                          strict=True))
+        else:
+            futures = [ex.submit(track_files, f, journal=str(j), **options)
+                       for f, j in zip(streams, journals, strict=True)]
+            runs = (f.result() for f in futures)
+        for name, records in zip(names, runs, strict=True):
+            for rec in records:
+                show(rec, rec["file"], name)
+            bar.update(1)
+        bar.close()
     return 0
 
 
@@ -174,18 +227,21 @@ def _frf_args(parser):
 
 
 def _identify(args):
+    from .distributed import executor
     from .identify import identify_model
     from .pipeline import identify
 
     measured = _read_measured(args.measured, args)
-    if measured.shapes is not None and measured.positions is not None:
-        out = identify(measured, args.space, strategy=args.strategy, threshold=args.threshold,
-                       noise_freq=args.noise_freq, noise_shape=args.noise_shape)
-        out["parameters"] = out["parameters"]["parameters"]
-    else:  # frequencies alone: the model, not the matrices
-        out = identify_model(measured, args.space, strategy=args.strategy,
-                             threshold=args.threshold)
-        out["gap"], out["parameters"] = None, None
+    with executor(args.scheduler, args.workers) as ex:
+        if measured.shapes is not None and measured.positions is not None:
+            out = identify(measured, args.space, strategy=args.strategy,
+                           threshold=args.threshold, noise_freq=args.noise_freq,
+                           noise_shape=args.noise_shape, executor=ex)
+            out["parameters"] = out["parameters"]["parameters"]
+        else:  # frequencies alone: the model, not the matrices
+            out = identify_model(measured, args.space, strategy=args.strategy,
+                                 threshold=args.threshold, executor=ex)
+            out["gap"], out["parameters"] = None, None
     public = {k: v for k, v in out.items() if k not in ("result", "kb", "apriori_beam")}
     if args.json:
         print(json.dumps(public, indent=1))
@@ -213,6 +269,15 @@ def _planned(name, issue):
         raise UsageError(f"'tvsid {name}' is not available in this version yet "
                          f"(planned: issue {issue})")
     return run
+
+
+def _dask_args(parser):
+    """Where the work runs: in-process (default) or on Dask."""
+    parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                        help="run on an existing Dask scheduler (e.g. tcp://host:8786)")
+    parser.add_argument("--workers", type=int, default=None, metavar="N",
+                        help="run on a local Dask cluster of N worker processes, started "
+                             "and shut down by this command")
 
 
 def _noise_args(parser):
@@ -253,22 +318,25 @@ def build_parser():
     _noise_args(g)
     g.add_argument("--plot", default=None, help="folder for the pictures")
     g.add_argument("--json", action="store_true", help="print JSON on stdout")
+    _dask_args(g)
     g.set_defaults(run=_gap)
     gb = sub.add_parser("gap-bench", help="the blind withheld-effect suite of the diagnosis")
     gb.add_argument("--cases", type=int, default=None,
                     help="a seeded subset of this many cases (default: all)")
     gb.add_argument("--seed", type=int, default=0, help="seed of the noise and the subset")
     gb.add_argument("--json", action="store_true", help="print JSON on stdout")
+    _dask_args(gb)
     gb.set_defaults(run=_gap_bench)
     track = sub.add_parser("track", help="follow a structure through a sequence of "
                                          "measurements")
     track.add_argument("--space", default="beam",
                        help="'beam' (the paper's Fig. 7 space) or a knowledge-base file")
-    track.add_argument("--stream", required=True,
-                       help="a measurement file, or a folder of them (sorted by name)")
+    track.add_argument("--stream", required=True, nargs="+",
+                       help="a measurement file, or a folder of them (sorted by name); "
+                            "several: one structure each, tracked concurrently on Dask")
     track.add_argument("--journal", default="tvsid-track.jsonl",
-                       help="JSON Lines journal, one record per epoch "
-                            "(default tvsid-track.jsonl)")
+                       help="JSON Lines journal, one record per epoch (default "
+                            "tvsid-track.jsonl; with several streams, NAME-STREAM.jsonl)")
     track.add_argument("--resume", action="store_true",
                        help="continue after the journal's last complete record")
     track.add_argument("--threshold", type=float, default=None,
@@ -277,6 +345,7 @@ def build_parser():
     _frf_args(track)
     track.add_argument("--json", action="store_true",
                        help="one JSON line per epoch on stdout")
+    _dask_args(track)
     track.set_defaults(run=_track)
     ident = sub.add_parser("identify", help="identify the model of one measurement")
     ident.add_argument("--space", default="beam",
@@ -289,6 +358,7 @@ def build_parser():
                        help="J at or below which a model is taken as exact (default 0.2)")
     _noise_args(ident)
     ident.add_argument("--json", action="store_true", help="print JSON on stdout")
+    _dask_args(ident)
     ident.set_defaults(run=_identify)
     modes = sub.add_parser("modes", help="extract modal data from measured FRFs (UFF 58/58b)")
     modes.add_argument("--frf", required=True, nargs="+", metavar="FILE",

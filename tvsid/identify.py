@@ -121,12 +121,14 @@ def describe(frame, measured, estimates=None):
 
 
 def identify_model(measured, space="beam", *, strategy="best-first",
-                   threshold=DEFAULT_THRESHOLD, kind="relative", previous=None, kb=None):
+                   threshold=DEFAULT_THRESHOLD, kind="relative", previous=None, kb=None,
+                   executor=None):
     """Search the model space for the model that best matches ``measured``.
 
     Returns a dict with ``model``, ``boundary``, ``added_mass``, ``J``, ``evaluations``,
     ``exact``, ``path``, ``strategy`` and ``searched``, plus the ``result`` object (not
-    JSON) and the knowledge base used.
+    JSON) and the knowledge base used.  ``executor`` (any concurrent.futures Executor, a
+    Dask client's included) evaluates each expanded node's children concurrently.
     """
     if strategy not in STRATEGIES:
         raise ValueError(f"unknown strategy {strategy!r}; expected one of {list(STRATEGIES)}")
@@ -140,7 +142,7 @@ def identify_model(measured, space="beam", *, strategy="best-first",
                          f"distinguishing parameters v_j in search order)") from None
     net = discrimination_net(kb, parameters, root=root.name)
     J = EstimatedObjective(kb, measured, modal_objective(measured, kind=kind))
-    options = {"threshold": threshold}
+    options = {"threshold": threshold, "executor": executor}
     if strategy != "exhaustive" and previous is not None:
         options["previous"] = previous
     try:

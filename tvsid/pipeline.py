@@ -147,8 +147,11 @@ def errors(truth, positions, apriori, M, K):
 
 def identify(measured, space="beam", *, strategy="best-first", threshold=DEFAULT_THRESHOLD,
              truth=None, previous=None, kb=None, identifier=None, noise_freq=0.005,
-             noise_shape=0.05):
+             noise_shape=0.05, executor=None):
     """Model ID then parameter ID of one measurement.
+
+    ``executor`` (a concurrent.futures Executor) evaluates search children and fits the
+    diagnosis's candidates concurrently; the results are those of the serial run.
 
     Model ID by search with heuristic estimates; when the structure lies outside the space
     (J above the threshold) the gap between the best model and the data is diagnosed
@@ -159,11 +162,12 @@ def identify(measured, space="beam", *, strategy="best-first", threshold=DEFAULT
     ``parameters`` (M, K identified; ``EF`` against ``truth`` when given).
     """
     model = identify_model(measured, space, strategy=strategy, threshold=threshold,
-                           previous=previous, kb=kb)
+                           previous=previous, kb=kb, executor=executor)
     beam = apriori_beam(model["result"].frame, model["added_mass"])
     gap = None
     if not model["exact"] and measured.shapes is not None and measured.n_modes >= 3:
-        found = diagnose(beam, measured, noise_freq=noise_freq, noise_shape=noise_shape)
+        found = diagnose(beam, measured, noise_freq=noise_freq, noise_shape=noise_shape,
+                         executor=executor)
         gap = found.to_dict()
         if found.beam is not None:
             beam = found.beam

@@ -19,7 +19,7 @@ from search.objectives import modal_objective
 from .identify import DEFAULT_THRESHOLD, describe, fit_sensors, load_space, root_of
 from .pipeline import apriori_beam, identify, parameter_only
 
-__all__ = ["Tracker", "read_journal"]
+__all__ = ["Tracker", "read_journal", "track_files"]
 
 log = logging.getLogger(__name__)
 
@@ -55,11 +55,15 @@ class Tracker:
         JSON Lines file the epochs are written to.
     resume : bool
         Continue an existing journal instead of starting it anew.
+    executor : concurrent.futures.Executor, optional
+        Where a search's children and a diagnosis's candidates are evaluated.
     """
 
     def __init__(self, space="beam", *, threshold=DEFAULT_THRESHOLD, strategy="best-first",
-                 journal=None, resume=False, noise_freq=0.005, noise_shape=0.05):
+                 journal=None, resume=False, noise_freq=0.005, noise_shape=0.05,
+                 executor=None):
         self.space, self.threshold, self.strategy = space, threshold, strategy
+        self.executor = executor
         self.noise = {"noise_freq": noise_freq, "noise_shape": noise_shape}
         self.kb = load_space(space)
         self.current = None  # a frame: the identified model with its estimates
@@ -119,7 +123,8 @@ class Tracker:
                 self.kb.delete("current")
                 self.current = None
             res = identify(measured, self.space, strategy=self.strategy,
-                           threshold=self.threshold, truth=truth, kb=self.kb, **self.noise)
+                           threshold=self.threshold, truth=truth, kb=self.kb,
+                           executor=self.executor, **self.noise)
             params = res["parameters"]
             out = {k: res[k] for k in ("model", "boundary", "added_mass", "J", "evaluations",
                                        "exact", "path")}
@@ -161,3 +166,29 @@ def _plain(x):
         return float(x)
     except (TypeError, ValueError):
         return str(x)
+
+
+def track_files(files, *, read, journal=None, resume=False, executor=None, on_epoch=None,
+                **options):
+    """Track one structure through its measurement ``files`` (in order); its records.
+
+    ``read(path)`` gives the ModalData of a file (an unreadable one is recorded as skipped
+    and the run goes on); ``options`` go to :class:`Tracker`.  A module-level function, so
+    a whole structure can be one task on a Dask worker (the journal is then written where
+    the worker runs).  ``on_epoch(record, path)`` is called after each epoch.
+    """
+    from models.modal import ModalDataError
+
+    tracker = Tracker(journal=journal, resume=resume, executor=executor, **options)
+    out = []
+    for path in list(files)[tracker.done:]:
+        try:
+            measured = read(path)
+        except (ModalDataError, OSError) as exc:
+            rec = tracker.skip(str(path), str(exc))
+        else:
+            rec = tracker.step(measured, file=str(path))
+        out.append(rec)
+        if on_epoch is not None:
+            on_epoch(rec, path)
+    return out
