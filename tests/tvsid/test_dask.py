@@ -70,8 +70,8 @@ def test_diagnosis_same_figures(client):
 
 
 def test_gap_bench_cases_on_workers(client):
-    serial = run_bench(2, seed=3)  # a cantilever tip mass, a free-free local loss
-    dask = run_bench(2, seed=3, executor=client.get_executor(), parallel="cases")
+    serial = run_bench(2, seed=5)  # a no-effect control, a free-free local loss
+    dask = run_bench(2, seed=5, executor=client.get_executor(), parallel="cases")
     assert json.dumps(dask, sort_keys=True) == json.dumps(serial, sort_keys=True)
 
 
