@@ -118,6 +118,35 @@ def _det(beam, omega):
     return float(np.linalg.det(_matrix(beam, omega)))
 
 
+def _dets(beam, omegas):
+    """det of the frequency-equation matrix at each of ``omegas``, in one vectorised
+    evaluation (the root scan); the same arithmetic as :func:`_matrix`, on arrays."""
+    w = np.asarray(omegas, dtype=float)
+    EI, P, m, L = beam.EI, beam.axial_load, beam.mass_per_length, beam.length
+    a = P / (2 * EI)
+    root = np.sqrt(a * a + m * w * w / EI)
+    l1, l2 = np.sqrt(root + a), np.sqrt(root - a)
+    rows = []
+    for side, x, sign in (("left", 0.0, -1.0), ("right", L, 1.0)):
+        kt, kr, mass, inertia = _end(beam, side)
+        ch, sh, c, s = np.cosh(l1 * x), np.sinh(l1 * x), np.cos(l2 * x), np.sin(l2 * x)
+        B = np.array([[ch, sh, c, s], [l1 * sh, l1 * ch, -l2 * s, l2 * c],
+                      [l1**2 * ch, l1**2 * sh, -(l2**2) * c, -(l2**2) * s],
+                      [l1**3 * sh, l1**3 * ch, l2**3 * s, -(l2**3) * c]])
+        if side == "right":
+            B = B / np.cosh(l1 * L)
+        if math.isinf(kr):
+            rows.append(B[1] / l1)
+        else:
+            rows.append((sign * EI * B[2] + (kr - w**2 * inertia) * B[1]) / (EI * l1**2))
+        if math.isinf(kt):
+            rows.append(B[0])
+        else:
+            rows.append((-sign * (EI * B[3] - P * B[1]) + (kt - w**2 * mass) * B[0])
+                        / (EI * l1**3))
+    return np.linalg.det(np.moveaxis(np.array(rows), -1, 0))
+
+
 def frequencies(beam, n_modes=5):
     """The lowest ``n_modes`` elastic natural frequencies (Hz) from the frequency equation.
 
@@ -137,18 +166,26 @@ def frequencies(beam, n_modes=5):
     def omega_of(bl):
         return (bl / L) ** 2 * math.sqrt(EI / m)
 
-    roots, step, bl, prev = [], math.pi / 64, 1e-3, None
+    # scan bl in steps of pi/64 for sign changes of the determinant (an entire function
+    # of omega, so each is a root), a vectorised block of the scan at a time; refine each
+    # by Brent's method on the scalar determinant
+    roots, step, start, block, k, prev = [], math.pi / 64, 1e-3, 64, 0, None
     while len(roots) < n_modes:
-        if bl > 1e4:
+        grid = start + step * np.arange(k, k + block)
+        if grid[0] > 1e4:
             raise RuntimeError(f"found only {len(roots)} roots of the frequency equation")
-        d = _det(beam, omega_of(bl))
-        if prev is not None and np.sign(d) != np.sign(prev[1]) and d != 0:
-            # the determinant is an entire function of omega: a sign change is a root
-            r = brentq(lambda y: _det(beam, omega_of(y)), prev[0], bl, xtol=1e-14, rtol=1e-14)
+        d = _dets(beam, omega_of(grid))
+        if prev is not None:
+            grid, d = np.concatenate([[prev[0]], grid]), np.concatenate([[prev[1]], d])
+        for i in np.flatnonzero((np.sign(d[1:]) != np.sign(d[:-1])) & (d[1:] != 0)):
+            r = brentq(lambda y: _det(beam, omega_of(y)), grid[i], grid[i + 1], xtol=1e-14,
+                       rtol=1e-14)
             if r > 1e-2:  # below: the basis degenerates at omega = 0 (rigid-body modes)
                 roots.append(r)
-        prev = (bl, d)
-        bl += step
+            if len(roots) == n_modes:
+                break
+        prev = (grid[-1], d[-1])
+        k += block
     return np.array([omega_of(r) / (2 * math.pi) for r in roots])
 
 
@@ -161,7 +198,12 @@ def mode_shape(beam, frequency_hz, x):
     l1, l2 = _wavenumbers(beam, omega)
     x = np.asarray(x, dtype=float)
     fine = np.linspace(0, beam.length, 401)
-    w = lambda xs: np.array([_basis(l1, l2, xi)[0] @ coef for xi in xs])  # noqa: E731
+
+    def w(xs):  # the deflection row of _basis, vectorised over positions
+        xs = np.asarray(xs, dtype=float)
+        return np.column_stack([np.cosh(l1 * xs), np.sinh(l1 * xs), np.cos(l2 * xs),
+                                np.sin(l2 * xs)]) @ coef
+
     peak = w(fine)
     ref = peak[np.argmax(abs(peak))]
     return w(x) / ref

@@ -66,8 +66,9 @@ def test_real_dataset_55_export(tmp_path):
 @needs_samples
 @pytest.mark.parametrize(("name", "message"), [
     ("mesh_Oros-modal_uff15_uff2412.uff", "no dataset 55"),
-    ("Sample_UFF58_ascii.uff", "no dataset 55"),
-    ("Sample_UFF58b_bin.uff", "no dataset 55"),
+    # dataset 58 files go to the FRF reader, which names what they hold: a time record
+    ("Sample_UFF58_ascii.uff", r"function type 1 \(time response\), not a frequency"),
+    ("Sample_UFF58b_bin.uff", r"function type 1 \(time response\), not a frequency"),
     ("README.md", "not a UFF"),
 ])
 def test_real_files_without_modes(name, message):
