@@ -15,12 +15,13 @@ import sys
 
 import numpy as np
 import scipy.linalg
-from ._timing import best_time
 
 from models.beam import Beam, assemble, fe_modal_data
 from models.exact import exact_modal_data, has_closed_form
 from models.modal import modal_analysis
 from models.space import PAPER_BEAM, SENSOR_FRACTIONS, beam_space
+
+from ._timing import best_time
 
 MODELS = ["cantilever", "cantilever_tip_mass", "supported", "supported_added_mass",
           "clamped_supported", "clamped_spring_supported"]

@@ -18,13 +18,14 @@ import sys
 import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
-from ._timing import best_time
 from scipy.optimize import least_squares
 
 from models.beam import Beam, assemble
 from models.space import PAPER_BEAM
 from paramid import EquationError, ef
 from paramid.equation_error import _design, _pattern
+
+from ._timing import best_time
 
 
 def problem(n_dof, seed=0):

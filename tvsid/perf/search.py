@@ -16,11 +16,11 @@ C = n + (L - 1)(n - 1).
 import json
 import sys
 
-from ._timing import best_time
-
 from search.net import regular_lazy_net
 from search.strategies import best_first, exhaustive
 from search.theory import evaluations_regular
+
+from ._timing import best_time
 
 
 def objective(n, depth, target):
