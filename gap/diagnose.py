@@ -70,12 +70,17 @@ def _describe(beam):
 
 
 def diagnose(nominal, measured, *, holdout=None, noise_freq=0.005, noise_shape=0.05,
-             pairs=True, n_elements=30, executor=None):
+             pairs=True, n_elements=30, executor=None, effects=None):
     """Diagnose the gap between the ``nominal`` Beam and ``measured`` ModalData.
 
     Returns a :class:`Diagnosis`.  ``executor`` (a concurrent.futures Executor) fits the
-    candidates concurrently.
+    candidates concurrently.  ``effects`` (names or labels of :data:`EFFECTS`) limits the
+    candidates; default: the whole library.
     """
+    known = {e.name for e in EFFECTS} | {e.label for e in EFFECTS}
+    if effects is not None and not set(effects) <= known:
+        raise ValueError(f"unknown effects {sorted(set(effects) - known)}; expected some of "
+                         f"{sorted(known)}")
     n = measured.n_modes
     if n < 3:
         raise ValueError(f"{measured.source}: the gap diagnosis needs at least three modes, "
@@ -124,7 +129,8 @@ def diagnose(nominal, measured, *, holdout=None, noise_freq=0.005, noise_shape=0
     def train_gap(md):
         return _gap(measured, md, train, noise_freq, noise_shape)
 
-    candidates = [e for e in EFFECTS if e.applicable(nominal)]
+    candidates = [e for e in EFFECTS if e.applicable(nominal) and (
+        effects is None or e.name in effects or e.label in effects)]
 
     def fit(effect, beam=nominal):
         return fit_effect(effect, beam, train_gap, n_modes=n_model, positions=x,

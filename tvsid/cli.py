@@ -11,12 +11,6 @@ __all__ = ["main"]
 
 log = logging.getLogger("tvsid")
 
-# subcommands that later issues fill: name -> (help, issue that builds it)
-PLANNED = {
-    "bench": ("the performance report", 8),
-}
-
-
 class UsageError(Exception):
     """Bad input: one line on stderr, exit status 2."""
 
@@ -264,11 +258,18 @@ def _identify(args):
     return 0
 
 
-def _planned(name, issue):
-    def run(args):
-        raise UsageError(f"'tvsid {name}' is not available in this version yet "
-                         f"(planned: issue {issue})")
-    return run
+def _bench(args):
+    from tqdm import tqdm
+
+    from .perf.report import PARTS, format_report, run_report
+
+    parts = args.only or list(PARTS)
+    bar = tqdm(total=len(parts), desc="tvsid bench", unit="part", file=sys.stderr,
+               disable=None)
+    report = run_report(parts, progress=lambda name: bar.update(1), workers=args.workers)
+    bar.close()
+    print(json.dumps(report, indent=1) if args.json else format_report(report))
+    return 0
 
 
 def _dask_args(parser):
@@ -372,18 +373,22 @@ def build_parser():
                        help="folder for the stabilization chart, FRF fit and mode shapes")
     modes.add_argument("--json", action="store_true", help="print JSON on stdout")
     modes.set_defaults(run=_modes)
-    for name, (text, issue) in PLANNED.items():
-        p = sub.add_parser(name, help=f"{text} (not yet available)")
-        p.add_argument("--json", action="store_true", help="print JSON on stdout")
-        p.set_defaults(run=_planned(name, issue))
+    bench = sub.add_parser("bench", help="the performance report: every benchmark against "
+                                         "its baseline in the same run, and the scaling")
+    bench.add_argument("--only", nargs="+", default=None,
+                       choices=["frames", "models", "search", "paramid", "gap", "distributed"],
+                       help="run only these parts (default: all)")
+    bench.add_argument("--workers", type=int, default=2,
+                       help="workers of the local Dask cluster of the distributed part "
+                            "(default 2)")
+    bench.add_argument("--json", action="store_true", help="print JSON on stdout")
+    bench.set_defaults(run=_bench)
     return parser
 
 
 def main(argv=None):
     parser = build_parser()
-    args, extra = parser.parse_known_args(argv)
-    if extra and args.command not in PLANNED:
-        parser.error(f"unrecognized arguments: {' '.join(extra)}")
+    args = parser.parse_args(argv)
     if getattr(args, "threshold", 0) is None:
         from .identify import DEFAULT_THRESHOLD
 

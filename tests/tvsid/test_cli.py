@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from tvsid.cli import PLANNED, main
+from tvsid.cli import main
 
 
 def test_demo_json_timeline(tmp_path, capsys):
@@ -17,18 +17,11 @@ def test_demo_json_timeline(tmp_path, capsys):
     assert (tmp_path / "plots" / "timeline.png").exists()
 
 
-@pytest.mark.parametrize("name", sorted(PLANNED))
-def test_planned_commands_say_so_in_one_line(name, capsys):
-    assert main([name]) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "not available" in err
-
-
 def test_help_lists_every_subcommand():
     run = subprocess.run([sys.executable, "-m", "tvsid", "--help"], capture_output=True,
                          text=True)
     assert run.returncode == 0
-    for name in ["demo", *PLANNED]:
+    for name in ["demo", "paper", "identify", "track", "gap", "gap-bench", "modes", "bench"]:
         assert name in run.stdout
 
 
@@ -188,3 +181,16 @@ def test_track_missing_stream_exits_2(tmp_path):
     run = subprocess.run([sys.executable, "-m", "tvsid", "track", "--stream",
                           str(tmp_path / "none")], capture_output=True, text=True)
     assert run.returncode == 2 and "no such file or folder" in run.stderr
+
+
+def test_bench_report_table_and_json(capsys):
+    assert main(["bench", "--only", "models", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert [r["area"] for r in report["table"]] == ["models", "models"]
+    for r in report["table"]:
+        assert r["value"] > 0 and r["baseline_value"] > 0
+        assert r["ratio"] == pytest.approx(r["value"] / r["baseline_value"])
+    assert set(report["seconds"]) == {"models"}
+    with pytest.raises(SystemExit) as stop:
+        main(["bench", "--only", "nothing"])
+    assert stop.value.code == 2

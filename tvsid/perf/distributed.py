@@ -1,0 +1,103 @@
+"""Serial against a 2-worker Dask LocalCluster on an expensive FE model space.
+
+The space: a regular lazy net of n x n models (position x mass of a point mass on the
+paper's cantilever); each model's response is a 150-element Timoshenko FE eigensolution
+(tens of ms), so the work per evaluation dwarfs the cost of shipping it.  Exhaustive and
+best-first search run serially and through the cluster's executor, side by side; both
+must find the same model with the same C.  The overhead is the round trip of an empty
+task on the cluster, and the cluster's start-up time is reported apart.
+
+    python benchmarks/distributed_bench.py [--json]
+"""
+
+import json
+import sys
+import time
+
+import numpy as np
+import scipy.linalg
+
+from models.beam import Beam, assemble
+from models.space import PAPER_BEAM
+from search.net import regular_lazy_net
+from search.strategies import best_first, exhaustive
+
+from ._timing import best_time
+
+
+class FESpaceObjective:
+    """J (relative frequency error, 5 modes) of the model with key (position i, mass j)."""
+
+    def __init__(self, n, measured_hz, n_elements=150):
+        self.n, self.measured, self.n_elements = n, np.asarray(measured_hz), n_elements
+
+    def beam(self, key):
+        b = Beam(**PAPER_BEAM)
+        i, j = key
+        if j == 0:
+            return b  # the prototype: no mass
+        return b.with_mass(b.length * (i + 1) / self.n, 0.05 * j)
+
+    def __call__(self, key):
+        fe = assemble(self.beam(key), self.n_elements, theory="timoshenko")
+        w2 = scipy.linalg.eigh(fe.K, fe.M, eigvals_only=True, subset_by_index=[0, 4])
+        f = np.sqrt(w2) / (2 * np.pi)
+        return float(np.sum(((f - self.measured) / self.measured) ** 2))
+
+
+def _noop(x):
+    return x
+
+
+def run(n=6, workers=2):
+    from dask.distributed import Client, LocalCluster
+
+    # "measured": the model (n - 2, 3) on a mesh twice as fine
+    fe = assemble(FESpaceObjective(n, np.ones(5)).beam((n - 2, 3)), 300, theory="timoshenko")
+    w2 = scipy.linalg.eigh(fe.K, fe.M, eigvals_only=True, subset_by_index=[0, 4])
+    measured = np.sqrt(w2) / (2 * np.pi)
+    J = FESpaceObjective(n, measured)
+    _, t_one = best_time(lambda: J((0, 1)), 3)
+    serial = {s: best_time(lambda f=f: f(regular_lazy_net(n, 2), J), 1)
+              for s, f in (("exhaustive", exhaustive), ("best-first", best_first))}
+    t0 = time.perf_counter()
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                           dashboard_address=None)
+    client = Client(cluster)
+    startup = time.perf_counter() - t0
+    try:
+        ex = client.get_executor()
+        list(ex.map(_noop, range(workers)))  # warm the workers
+        _, t_rt = best_time(lambda: list(ex.map(_noop, range(100))), 3)
+        rows = []
+        for s, f in (("exhaustive", exhaustive), ("best-first", best_first)):
+            res, t = best_time(lambda f=f: f(regular_lazy_net(n, 2), J, executor=ex), 1)
+            ref, t_s = serial[s]
+            rows.append({"strategy": s, "models": n * n, "C": res.evaluations,
+                         "same_model_and_C": res.key == ref.key
+                         and res.evaluations == ref.evaluations,
+                         "serial_s": t_s, "dask_s": t, "speedup": t_s / t})
+    finally:
+        client.close()
+        cluster.close()
+    return {"workers": workers, "one_evaluation_s": t_one, "cluster_startup_s": startup,
+            "task_overhead_ms": 1e3 * t_rt / 100, "rows": rows}
+
+
+def main():
+    r = run()
+    if "--json" in sys.argv:
+        print(json.dumps(r, indent=1))
+        return
+    print(f"one FE evaluation {1e3 * r['one_evaluation_s']:.1f} ms; {r['workers']}-worker "
+          f"LocalCluster start-up {r['cluster_startup_s']:.1f} s; empty task round trip "
+          f"{r['task_overhead_ms']:.2f} ms")
+    print(f"{'strategy':>10} {'models':>6} {'C':>4} {'serial s':>9} {'dask s':>7} "
+          f"{'speed-up':>8}  same model and C")
+    for x in r["rows"]:
+        print(f"{x['strategy']:>10} {x['models']:>6} {x['C']:>4} {x['serial_s']:>9.2f} "
+              f"{x['dask_s']:>7.2f} {x['speedup']:>8.2f}  {x['same_model_and_C']}")
+
+
+if __name__ == "__main__":
+    main()

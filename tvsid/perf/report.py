@@ -1,0 +1,150 @@
+"""``tvsid bench``: the project's performance report.
+
+Runs the benchmarks of the earlier issues at sizes that finish in a few minutes and puts
+every headline figure next to its baseline, measured in the same run (machines here are
+noisy, so only ratios are compared), with the target the issue set.  Then how the cost
+grows: search evaluations and time against N = 10^2..10^6, equation-error time against
+DOF, diagnosis time against modes and candidates, and serial against a 2-worker Dask
+cluster on an expensive FE space.
+"""
+
+from __future__ import annotations
+
+import time
+
+__all__ = ["format_report", "run_report"]
+
+PARTS = ("frames", "models", "search", "paramid", "gap", "distributed")
+
+
+def _row(area, figure, value, unit, baseline_name, baseline, target=None, met=None):
+    return {"area": area, "figure": figure, "value": value, "unit": unit,
+            "baseline": baseline_name, "baseline_value": baseline,
+            "ratio": value / baseline if baseline else None, "target": target, "met": met}
+
+
+def run_report(parts=PARTS, progress=None, workers=2):
+    """Run the benchmarks; returns ``{"table": rows, "scaling": {...}, "seconds": {...}}``."""
+    from . import frames, gap, models, paramid, search
+
+    unknown = set(parts) - set(PARTS)
+    if unknown:
+        raise ValueError(f"unknown benchmark parts {sorted(unknown)}; expected {list(PARTS)}")
+    table, scaling, seconds = [], {}, {}
+
+    def timed(name, fn):
+        t0 = time.perf_counter()
+        out = fn()
+        seconds[name] = time.perf_counter() - t0
+        if progress is not None:
+            progress(name)
+        return out
+
+    if "frames" in parts:
+        fr = timed("frames", lambda: frames.run(number=50_000))
+        for r in fr["rows"]:
+            table.append(_row("frames", f"warm inherited read, depth {r['depth']}",
+                              r["warm_frame_ns"], "ns", "Python attribute read, same depth",
+                              r["warm_python_ns"], "ratio <= 3", r["warm_ratio"] <= 3))
+        deep = fr["rows"][-1]
+        table.append(_row("frames", f"cold read after a root write, depth {deep['depth']}",
+                          deep["cold_frame_ns"], "ns", "Python, after setattr on the root",
+                          deep["cold_python_ns"]))
+    if "models" in parts:
+        mo = timed("models", models.run)
+        table.append(_row("models", "Fig. 7 space, every response through demons",
+                          1e3 * mo["space_lazy_all_s"], "ms", "the same responses by direct "
+                          "calls", 1e3 * mo["space_eager_all_s"]))
+        table.append(_row("models", "200-element beam: assemble + eigensolution",
+                          1e3 * mo["fe_200_assemble_and_solve_s"], "ms",
+                          "scipy.linalg.eigh alone", 1e3 * mo["eigh_200_alone_s"]))
+    if "search" in parts:
+        se = timed("search", lambda: search.run(exhaustive_max=100_000))
+        big = se["rows"][-1]
+        table.append(_row("search", f"best-first, N = {big['N']:.0e} (C = "
+                          f"{big['best_first_C']}, eq. 22: {big['eq22_C']})",
+                          big["best_first_ms"], "ms", "exhaustive, same space"
+                          + (" (extrapolated from 10^5)" if big["exhaustive_extrapolated"]
+                             else ""), big["exhaustive_ms"],
+                          "< 50 ms with C = eq. 22", se["met"]))
+        scaling["search_vs_N"] = [{k: r[k] for k in ("N", "best_first_C", "eq22_C",
+                                                     "best_first_ms", "exhaustive_C",
+                                                     "exhaustive_ms", "exhaustive_extrapolated")}
+                                  for r in se["rows"]]
+    if "paramid" in parts:
+        pa = timed("paramid", lambda: paramid.run(sizes=(10, 25, 50, 100)))
+        hundred = [r for r in pa["rows"] if r["dof"] == 100][0]
+        table.append(_row("paramid", "equation error, 100 DOF", hundred["paramid_s"], "s",
+                          "scipy.optimize.least_squares, same problem", hundred["scipy_s"],
+                          "< 1 s", pa["met"]))
+        scaling["paramid_vs_dof"] = [{k: r[k] for k in ("dof", "modes", "paramid_s",
+                                                        "scipy_s", "ratio")}
+                                     for r in pa["rows"]]
+    if "gap" in parts:
+        ga = timed("gap", gap.run)
+        full = [r for r in ga["rows"] if r["modes"] == 6 and r["candidates"] == 7][0]
+        table.append(_row("gap", "diagnosis, 6 modes, all 7 candidates", full["diagnosis_s"],
+                          "s", "one model response (evaluations' worth)",
+                          full["one_evaluation_s"]))
+        scaling["gap_vs_modes_and_candidates"] = ga["rows"]
+    if "distributed" in parts:
+        from . import distributed
+
+        di = timed("distributed", lambda: distributed.run(workers=workers))
+        for r in di["rows"]:
+            table.append(_row("distributed", f"{r['strategy']}, {r['models']} FE models, "
+                              f"{workers}-worker LocalCluster (same model and C: "
+                              f"{r['same_model_and_C']})", r["dask_s"], "s", "serial",
+                              r["serial_s"], None, None))
+        scaling["serial_vs_dask"] = di
+    return {"table": table, "scaling": scaling, "seconds": seconds}
+
+
+def _num(v):
+    if v is None:
+        return "-"
+    return f"{v:.3g}" if abs(v) < 1e4 else f"{v:.3e}"
+
+
+def format_report(report):
+    t = report["table"]
+    w = max(len(r["figure"]) for r in t)
+    b = max(len(r["baseline"]) for r in t)
+    out = [f"{'area':<11} {'figure':<{w}} {'value':>9} {'':<3} {'baseline':<{b}} "
+           f"{'value':>9} {'ratio':>7}  target"]
+    for r in t:
+        target = "" if r["target"] is None else (
+            f"{r['target']}: {'met' if r['met'] else 'MISSED'}")
+        out.append(f"{r['area']:<11} {r['figure']:<{w}} {_num(r['value']):>9} "
+                   f"{r['unit']:<3} {r['baseline']:<{b}} {_num(r['baseline_value']):>9} "
+                   f"{_num(r['ratio']):>7}  {target}")
+    s = report["scaling"]
+    if "search_vs_N" in s:
+        out += ["", "search: evaluations and time against N (n = 10)",
+                f"{'N':>9} {'C best-first':>12} {'eq. 22':>6} {'ms':>8} {'C exhaustive':>12} "
+                f"{'ms':>10}"]
+        for r in s["search_vs_N"]:
+            mark = " (extrapolated)" if r["exhaustive_extrapolated"] else ""
+            out.append(f"{r['N']:>9} {r['best_first_C']:>12} {r['eq22_C']:>6} "
+                       f"{r['best_first_ms']:>8.3f} {r['exhaustive_C']:>12} "
+                       f"{r['exhaustive_ms']:>10.1f}{mark}")
+    if "paramid_vs_dof" in s:
+        out += ["", "paramid: time against DOF (modes = DOF / 2)",
+                f"{'DOF':>5} {'paramid s':>10} {'scipy s':>9} {'ratio':>6}"]
+        out += [f"{r['dof']:>5} {r['paramid_s']:>10.4f} {r['scipy_s']:>9.4f} "
+                f"{r['ratio']:>6.2f}" for r in s["paramid_vs_dof"]]
+    if "gap_vs_modes_and_candidates" in s:
+        out += ["", "gap: diagnosis time against modes and candidate effects",
+                f"{'modes':>5} {'candidates':>10} {'s':>8} {'model evaluations':>18}  effect"]
+        out += [f"{r['modes']:>5} {r['candidates']:>10} {r['diagnosis_s']:>8.2f} "
+                f"{r['ratio']:>18.0f}  {r['effect']}" for r in s["gap_vs_modes_and_candidates"]]
+    if "serial_vs_dask" in s:
+        d = s["serial_vs_dask"]
+        out += ["", f"distributed: one FE evaluation {1e3 * d['one_evaluation_s']:.1f} ms, "
+                f"{d['workers']}-worker LocalCluster start-up {d['cluster_startup_s']:.1f} s, "
+                f"empty-task round trip {d['task_overhead_ms']:.2f} ms"]
+        out += [f"  {r['strategy']}: serial {r['serial_s']:.2f} s, Dask {r['dask_s']:.2f} s, "
+                f"speed-up {r['speedup']:.2f}" for r in d["rows"]]
+    out += ["", "run time: " + ", ".join(f"{k} {v:.0f} s"
+                                         for k, v in report["seconds"].items())]
+    return "\n".join(out)
