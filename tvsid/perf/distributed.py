@@ -1,11 +1,16 @@
 """Serial against a 2-worker Dask LocalCluster on an expensive FE model space.
 
 The space: a regular lazy net of n x n models (position x mass of a point mass on the
-paper's cantilever); each model's response is a 150-element Timoshenko FE eigensolution
-(tens of ms), so the work per evaluation dwarfs the cost of shipping it.  Exhaustive and
+paper's cantilever); each model's response is a 400-element Timoshenko FE eigensolution
+(about 0.1 s), so the work per evaluation dwarfs the cost of shipping it.  Exhaustive and
 best-first search run serially and through the cluster's executor, side by side; both
 must find the same model with the same C.  The overhead is the round trip of an empty
 task on the cluster, and the cluster's start-up time is reported apart.
+
+numpy's LAPACK already runs one eigensolution on every core, while Dask's workers are
+single-threaded (its nanny sets OMP/OPENBLAS threads to 1), so on a 2-core machine the FE
+space gains little; the Python-bound work of the gap diagnosis (whole gap-bench cases, the
+serial baseline run beside it) is where the workers pay.
 
     python benchmarks/distributed_bench.py [--json]
 """
@@ -28,7 +33,7 @@ from ._timing import best_time
 class FESpaceObjective:
     """J (relative frequency error, 5 modes) of the model with key (position i, mass j)."""
 
-    def __init__(self, n, measured_hz, n_elements=150):
+    def __init__(self, n, measured_hz, n_elements=400):
         self.n, self.measured, self.n_elements = n, np.asarray(measured_hz), n_elements
 
     def beam(self, key):
@@ -49,11 +54,11 @@ def _noop(x):
     return x
 
 
-def run(n=6, workers=2):
+def run(n=6, workers=2, cases=4):
     from dask.distributed import Client, LocalCluster
 
     # "measured": the model (n - 2, 3) on a mesh twice as fine
-    fe = assemble(FESpaceObjective(n, np.ones(5)).beam((n - 2, 3)), 300, theory="timoshenko")
+    fe = assemble(FESpaceObjective(n, np.ones(5)).beam((n - 2, 3)), 800, theory="timoshenko")
     w2 = scipy.linalg.eigh(fe.K, fe.M, eigvals_only=True, subset_by_index=[0, 4])
     measured = np.sqrt(w2) / (2 * np.pi)
     J = FESpaceObjective(n, measured)
@@ -70,6 +75,14 @@ def run(n=6, workers=2):
         list(ex.map(_noop, range(workers)))  # warm the workers
         _, t_rt = best_time(lambda: list(ex.map(_noop, range(100))), 3)
         rows = []
+        # Python-bound work: whole gap-bench cases (closed forms, small FE, optimisers)
+        from gap.bench import run_bench
+
+        ref, t_s = best_time(lambda: run_bench(cases, seed=0), 1)
+        res, t = best_time(lambda: run_bench(cases, seed=0, executor=ex, parallel="cases"), 1)
+        rows.append({"strategy": "gap-bench cases", "models": cases, "C": None,
+                     "same_model_and_C": res["records"] == ref["records"],
+                     "serial_s": t_s, "dask_s": t, "speedup": t_s / t})
         for s, f in (("exhaustive", exhaustive), ("best-first", best_first)):
             res, t = best_time(lambda f=f: f(regular_lazy_net(n, 2), J, executor=ex), 1)
             ref, t_s = serial[s]
@@ -92,10 +105,10 @@ def main():
     print(f"one FE evaluation {1e3 * r['one_evaluation_s']:.1f} ms; {r['workers']}-worker "
           f"LocalCluster start-up {r['cluster_startup_s']:.1f} s; empty task round trip "
           f"{r['task_overhead_ms']:.2f} ms")
-    print(f"{'strategy':>10} {'models':>6} {'C':>4} {'serial s':>9} {'dask s':>7} "
-          f"{'speed-up':>8}  same model and C")
+    print(f"{'work':>15} {'models':>6} {'C':>4} {'serial s':>9} {'dask s':>7} "
+          f"{'speed-up':>8}  same result")
     for x in r["rows"]:
-        print(f"{x['strategy']:>10} {x['models']:>6} {x['C']:>4} {x['serial_s']:>9.2f} "
+        print(f"{x['strategy']:>15} {x['models']:>6} {x['C'] or '-':>4} {x['serial_s']:>9.2f} "
               f"{x['dask_s']:>7.2f} {x['speedup']:>8.2f}  {x['same_model_and_C']}")
 
 

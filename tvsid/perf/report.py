@@ -92,10 +92,11 @@ def run_report(parts=PARTS, progress=None, workers=2):
 
         di = timed("distributed", lambda: distributed.run(workers=workers))
         for r in di["rows"]:
-            table.append(_row("distributed", f"{r['strategy']}, {r['models']} FE models, "
-                              f"{workers}-worker LocalCluster (same model and C: "
-                              f"{r['same_model_and_C']})", r["dask_s"], "s", "serial",
-                              r["serial_s"], None, None))
+            what = (f"{r['models']} gap-bench cases" if r["C"] is None else
+                    f"{r['strategy']}, {r['models']} FE models")
+            table.append(_row("distributed", f"{what} on {workers} Dask workers (same "
+                              f"result: {r['same_model_and_C']})", r["dask_s"], "s",
+                              "serial, this process", r["serial_s"], None, None))
         scaling["serial_vs_dask"] = di
     return {"table": table, "scaling": scaling, "seconds": seconds}
 
