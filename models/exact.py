@@ -73,17 +73,17 @@ def _end(beam, side):
     return kt + skt, kr + skr, mass, inertia
 
 
-def _wavenumbers(beam, omega):
+def _wavenumbers(beam, omega, xp=math):
     EI, P, m = beam.EI, beam.axial_load, beam.mass_per_length
     a = P / (2 * EI)
-    root = math.sqrt(a * a + m * omega * omega / EI)
-    return math.sqrt(root + a), math.sqrt(root - a)
+    root = xp.sqrt(a * a + m * omega * omega / EI)
+    return xp.sqrt(root + a), xp.sqrt(root - a)
 
 
-def _basis(l1, l2, x):
+def _basis(l1, l2, x, xp=math):
     """Rows W, W', W'', W''' of the four basis functions at x (each divided by cosh(l1 L)
     by the caller's scaling)."""
-    ch, sh, c, s = math.cosh(l1 * x), math.sinh(l1 * x), math.cos(l2 * x), math.sin(l2 * x)
+    ch, sh, c, s = xp.cosh(l1 * x), xp.sinh(l1 * x), xp.cos(l2 * x), xp.sin(l2 * x)
     return np.array([
         [ch, sh, c, s],
         [l1 * sh, l1 * ch, -l2 * s, l2 * c],
@@ -92,15 +92,18 @@ def _basis(l1, l2, x):
     ])
 
 
-def _matrix(beam, omega):
-    l1, l2 = _wavenumbers(beam, omega)
+def _matrix(beam, omega, xp=math):
+    """The frequency-equation matrix at ``omega``: 4 x 4 for a number (``xp=math``, fast
+    for Brent's method), or a stack (n, 4, 4) for an array of omegas with ``xp=numpy``
+    (the vectorised root scan); the same arithmetic either way."""
+    l1, l2 = _wavenumbers(beam, omega, xp)
     EI, P, L = beam.EI, beam.axial_load, beam.length
     rows = []
     for side, x, sign in (("left", 0.0, -1.0), ("right", L, 1.0)):
         kt, kr, mass, inertia = _end(beam, side)
-        B = _basis(l1, l2, x)
+        B = _basis(l1, l2, x, xp)
         if side == "right":
-            B = B / math.cosh(l1 * L)  # keep the determinant of order one
+            B = B / xp.cosh(l1 * L)  # keep the determinant of order one
         scale = l1  # rows in comparable units: divide by powers of l1
         if math.isinf(kr):
             rows.append(B[1] / scale)
@@ -111,7 +114,8 @@ def _matrix(beam, omega):
         else:
             rows.append((-sign * (EI * B[3] - P * B[1]) + (kt - omega**2 * mass) * B[0])
                         / (EI * scale**3))
-    return np.array(rows)
+    rows = np.array(rows)
+    return rows if rows.ndim == 2 else np.moveaxis(rows, -1, 0)
 
 
 def _det(beam, omega):
@@ -119,32 +123,8 @@ def _det(beam, omega):
 
 
 def _dets(beam, omegas):
-    """det of the frequency-equation matrix at each of ``omegas``, in one vectorised
-    evaluation (the root scan); the same arithmetic as :func:`_matrix`, on arrays."""
-    w = np.asarray(omegas, dtype=float)
-    EI, P, m, L = beam.EI, beam.axial_load, beam.mass_per_length, beam.length
-    a = P / (2 * EI)
-    root = np.sqrt(a * a + m * w * w / EI)
-    l1, l2 = np.sqrt(root + a), np.sqrt(root - a)
-    rows = []
-    for side, x, sign in (("left", 0.0, -1.0), ("right", L, 1.0)):
-        kt, kr, mass, inertia = _end(beam, side)
-        ch, sh, c, s = np.cosh(l1 * x), np.sinh(l1 * x), np.cos(l2 * x), np.sin(l2 * x)
-        B = np.array([[ch, sh, c, s], [l1 * sh, l1 * ch, -l2 * s, l2 * c],
-                      [l1**2 * ch, l1**2 * sh, -(l2**2) * c, -(l2**2) * s],
-                      [l1**3 * sh, l1**3 * ch, l2**3 * s, -(l2**3) * c]])
-        if side == "right":
-            B = B / np.cosh(l1 * L)
-        if math.isinf(kr):
-            rows.append(B[1] / l1)
-        else:
-            rows.append((sign * EI * B[2] + (kr - w**2 * inertia) * B[1]) / (EI * l1**2))
-        if math.isinf(kt):
-            rows.append(B[0])
-        else:
-            rows.append((-sign * (EI * B[3] - P * B[1]) + (kt - w**2 * mass) * B[0])
-                        / (EI * l1**3))
-    return np.linalg.det(np.moveaxis(np.array(rows), -1, 0))
+    """The determinant at each of ``omegas`` in one vectorised evaluation."""
+    return np.linalg.det(_matrix(beam, np.asarray(omegas, dtype=float), xp=np))
 
 
 def frequencies(beam, n_modes=5):
