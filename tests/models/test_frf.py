@@ -203,3 +203,14 @@ def test_real_uff58_exports_are_read_and_refused_for_what_they_are(name):
     with pytest.raises(ModalDataError, match=rf"{name}: dataset 58 #1 \(response node 0 dir "
                                              rf"1\) is function type 1 \(time response\)"):
         read_frf(SAMPLES / name)
+
+
+def test_lscf_needs_lines_on_multiples_of_the_spacing(cantilever):
+    """sdypy pads the lines below the first itself and can shift every pole by one line;
+    extract pads exactly, so it refuses an axis it cannot pad."""
+    _, _, _, frfs = cantilever
+    shifted = FRFs(frfs.frequencies_hz + 0.013, frfs.H, frfs.nodes, frfs.positions,
+                   frfs.reference)
+    with pytest.raises(ExtractionError, match=r"multiples of the spacing \(0\.05 Hz\); the "
+                                              r"axis starts at 2\.013 Hz"):
+        extract(shifted, (3.0, 400.0))
