@@ -15,7 +15,7 @@ damping; :func:`rayleigh` gives a damping matrix with set ratios at two frequenc
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -23,7 +23,7 @@ import scipy.linalg
 
 from .modal import ModalDataError
 
-__all__ = ["FORMS", "FRFs", "frf_of", "rayleigh", "read_frf", "write_frf"]
+__all__ = ["FORMS", "FRFs", "frf_of", "frfs_of_sets", "rayleigh", "read_frf", "write_frf"]
 
 # UFF 58 ordinate specific data type -> FRF form (denominator: 13, excitation force)
 FORMS = {8: "receptance", 11: "mobility", 12: "accelerance"}
@@ -46,6 +46,8 @@ def _to_accelerance(H, freq, form):
 
 
 def _from_accelerance(A, freq, form):
+    """Accelerance to ``form``; at a 0 Hz line, where receptance and mobility are
+    undefined from accelerance, 0 is written (files only; nothing reads it back as data)."""
     iw = 2j * np.pi * np.asarray(freq)
     with np.errstate(divide="ignore", invalid="ignore"):
         out = {"accelerance": A, "mobility": A / iw, "receptance": A / iw**2}[form]
@@ -69,7 +71,6 @@ class FRFs:
     direction: int = 3
     converted_from: tuple = ("accelerance",)
     source: str = "<frfs>"
-    extra: dict = field(default_factory=dict)
 
     form = "accelerance"
 
@@ -158,14 +159,19 @@ def read_frf(paths, *, direction=None, positions=None):
     paths = [paths] if isinstance(paths, str | Path) else list(paths)
     if not paths:
         raise ModalDataError("no FRF files given")
-    rows, coords, first = [], {}, None
-    for path in map(Path, paths):
-        sets = _sets(path)
+    return frfs_of_sets([(Path(p), _sets(Path(p))) for p in paths], direction=direction,
+                        positions=positions)
+
+
+def frfs_of_sets(files, *, direction=None, positions=None):
+    """:func:`read_frf` on files already read: ``[(path, pyuff datasets), ...]``."""
+    from .io import _node_positions
+
+    paths = [path for path, _ in files]
+    rows, first = [], None
+    for path, sets in files:
         found = 0
         for s in sets:
-            if s.get("type") in (15, 2411):
-                coords.update(zip(np.asarray(s["node_nums"]).astype(int).tolist(),
-                                  np.asarray(s["x"], float).tolist(), strict=True))
             if s.get("type") == 58:
                 found += 1
                 node, d, ref, form, x, data = _check_58(s, found, path)
@@ -199,16 +205,11 @@ def read_frf(paths, *, direction=None, positions=None):
             raise ModalDataError(f"{path}: two FRFs for node {node} direction {direction} "
                                  f"(also in {seen[node]})")
         seen[node] = path
-    if positions is not None:
-        coords = {int(k): float(v) for k, v in positions.items()}
-    missing = [r[0] for r in rows if r[0] not in coords]
-    if missing:
-        raise ModalDataError(f"{paths[0]}: node(s) {missing[:8]} have no coordinates "
-                             f"(dataset 15 missing or incomplete; or pass positions={{node: x}})")
+    x = _node_positions([s for _, sets in files for s in sets], [r[0] for r in rows],
+                        positions, paths[0])
     freq = first[1]
     H = np.array([np.sign(d) * _to_accelerance(data, freq, form)
                   for _, d, form, data, _ in rows])
-    x = np.array([coords[r[0]] for r in rows])
     order = np.argsort(x, kind="stable")
     return FRFs(freq, H[order], np.array([r[0] for r in rows])[order], x[order],
                 reference=first[2], direction=direction,

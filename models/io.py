@@ -137,6 +137,24 @@ def _sets(path):
     return sets if isinstance(sets, list) else [sets]
 
 
+def _node_positions(sets, nodes, positions, path):
+    """x (m) of each of ``nodes``: from ``positions`` ({node: x}) when given, else from the
+    datasets 15 (or 2411) among ``sets``; a node without one is an error naming ``path``."""
+    if positions is not None:
+        coords = {int(k): float(v) for k, v in positions.items()}
+    else:
+        coords = {}
+        for s in sets:
+            if s.get("type") in (15, 2411):
+                coords.update(zip(np.asarray(s["node_nums"]).astype(int).tolist(),
+                                  np.asarray(s["x"], float).tolist(), strict=True))
+    missing = [n for n in nodes if n not in coords]
+    if missing:
+        raise ModalDataError(f"{path}: node(s) {missing[:8]} have no coordinates (dataset 15 "
+                             f"missing or incomplete; or pass positions={{node: x}})")
+    return np.array([coords[n] for n in nodes])
+
+
 def read_uff(path, *, component=3, positions=None, band=None, n_modes=None):
     """Modal data from UFF datasets 55, positions from dataset 15 (or 2411).
 
@@ -146,27 +164,19 @@ def read_uff(path, *, component=3, positions=None, band=None, n_modes=None):
     Parameters
     ----------
     component : int
-        Which value per node is the beam's transverse deflection: 1, 2, 3 (x, y, z).
+        Which value per node is the beam's transverse deflection: 1, 2, 3 (x, y, z); for
+        FRFs, the response direction kept.
     positions : dict, optional
         ``{node number: x in m}`` for files without node coordinates.
     """
     path = Path(path)
     sets = _sets(path)
-    coords = {}
-    for s in sets:
-        if s.get("type") in (15, 2411):
-            for n, x in zip(np.asarray(s["node_nums"]).astype(int), np.asarray(s["x"], float),
-                            strict=True):
-                coords[int(n)] = float(x)
-    if positions is not None:
-        coords = {int(k): float(v) for k, v in positions.items()}
     modes = [s for s in sets if s.get("type") == 55]
     if not modes and any(s.get("type") == 58 for s in sets):
         from .ema import extract_modes
-        from .frf import read_frf
+        from .frf import frfs_of_sets
 
-        frfs = read_frf(path, direction=component if component <= 3 else None,
-                        positions=positions)
+        frfs = frfs_of_sets([(path, sets)], direction=component, positions=positions)
         return extract_modes(frfs, band, n_modes)
     if not modes:
         raise ModalDataError(f"{path}: no dataset 55 (mode shapes) in the file")
@@ -196,11 +206,7 @@ def read_uff(path, *, component=3, positions=None, band=None, n_modes=None):
             damping.append(float(s.get("modal_damp_vis", 0.0) or 0.0))
             col = np.real(np.array([values[n] for n in nodes0]))
         columns.append(col)
-    missing = [n for n in nodes0 if n not in coords]
-    if missing:
-        raise ModalDataError(f"{path}: node(s) {missing[:8]} have no coordinates (dataset 15 "
-                             f"missing or incomplete; or pass positions={{node: x}})")
-    x = np.array([coords[n] for n in nodes0])
+    x = _node_positions(sets, nodes0, positions, path)
     order = np.argsort(x, kind="stable")
     shapes = np.column_stack(columns)[order]
     z = np.array(damping)

@@ -147,16 +147,15 @@ def _track(args):
                        f"J={rec['J']:.4f} C={rec['evaluations']} "
                        f"{'searched' if rec['searched'] else 'kept'}", file=sys.stdout)
 
-    for files, j in zip(streams, journals, strict=True):
-        done = len(read_journal(j)[0]) if args.resume else 0
-        if done:
-            print(f"tvsid track: {j}: resuming after epoch {done} of {len(files)}",
+    done = [len(read_journal(j)[0]) if args.resume else 0 for j in journals]
+    for files, j, n in zip(streams, journals, done, strict=True):
+        if n:
+            print(f"tvsid track: {j}: resuming after epoch {n} of {len(files)}",
                   file=sys.stderr)
     with executor(args.scheduler, args.workers) as ex:
         if not several:  # one structure: epochs in order, children through the executor
-            bar = tqdm(total=len(streams[0]), desc="tvsid track", unit="epoch",
-                       file=sys.stderr, disable=None)
-            bar.update(len(read_journal(journals[0])[0]) if args.resume else 0)
+            bar = tqdm(total=len(streams[0]), initial=done[0], desc="tvsid track",
+                       unit="epoch", file=sys.stderr, disable=None)
 
             def one(rec, path):
                 show(rec, path)

@@ -1,5 +1,8 @@
-"""The benchmarks' one timing rule: the best of several runs (machines here are noisy)."""
+"""The benchmarks' one timing rule (the best of several runs: machines here are noisy) and
+their common main."""
 
+import json
+import sys
 import time
 
 
@@ -11,3 +14,9 @@ def best_time(fn, repeat=5):
         out = fn()
         best = min(best, time.perf_counter() - t0)
     return out, best
+
+
+def cli(run, format_result, **options):
+    """A benchmark script's main: run it, print JSON (``--json``) or its table."""
+    result = run(**options)
+    print(json.dumps(result, indent=1) if "--json" in sys.argv else format_result(result))

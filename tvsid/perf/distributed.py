@@ -15,8 +15,6 @@ serial baseline run beside it) is where the workers pay.
     python benchmarks/distributed_bench.py [--json]
 """
 
-import json
-import sys
 import time
 
 import numpy as np
@@ -27,7 +25,7 @@ from models.space import PAPER_BEAM
 from search.net import regular_lazy_net
 from search.strategies import best_first, exhaustive
 
-from ._timing import best_time
+from ._timing import best_time, cli
 
 
 class FESpaceObjective:
@@ -97,19 +95,21 @@ def run(n=6, workers=2, cases=4):
             "task_overhead_ms": 1e3 * t_rt / 100, "rows": rows}
 
 
-def main():
-    r = run()
-    if "--json" in sys.argv:
-        print(json.dumps(r, indent=1))
-        return
-    print(f"one FE evaluation {1e3 * r['one_evaluation_s']:.1f} ms; {r['workers']}-worker "
-          f"LocalCluster start-up {r['cluster_startup_s']:.1f} s; empty task round trip "
-          f"{r['task_overhead_ms']:.2f} ms")
-    print(f"{'work':>15} {'models':>6} {'C':>4} {'serial s':>9} {'dask s':>7} "
-          f"{'speed-up':>8}  same result")
+def format_result(r):
+    out = [f"one FE evaluation {1e3 * r['one_evaluation_s']:.1f} ms; {r['workers']}-worker "
+           f"LocalCluster start-up {r['cluster_startup_s']:.1f} s; empty task round trip "
+           f"{r['task_overhead_ms']:.2f} ms",
+           f"{'work':>15} {'models':>6} {'C':>4} {'serial s':>9} {'dask s':>7} "
+           f"{'speed-up':>8}  same result"]
     for x in r["rows"]:
-        print(f"{x['strategy']:>15} {x['models']:>6} {x['C'] or '-':>4} {x['serial_s']:>9.2f} "
-              f"{x['dask_s']:>7.2f} {x['speedup']:>8.2f}  {x['same_model_and_C']}")
+        out.append(f"{x['strategy']:>15} {x['models']:>6} {x['C'] or '-':>4} "
+                   f"{x['serial_s']:>9.2f} {x['dask_s']:>7.2f} {x['speedup']:>8.2f}  "
+                   f"{x['same_model_and_C']}")
+    return "\n".join(out)
+
+
+def main():
+    cli(run, format_result)
 
 
 if __name__ == "__main__":

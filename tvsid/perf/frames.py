@@ -11,11 +11,11 @@ Target (issue 2): a warm inherited read within 3x of Python's attribute lookup.
     python benchmarks/frames_bench.py [--json]
 """
 
-import json
-import sys
 import timeit
 
 from frames import KnowledgeBase
+
+from ._timing import cli
 
 
 def chains(depth):
@@ -52,18 +52,19 @@ def run(depths=(1, 5, 20), number=200_000):
             "rows": rows, "met": all(r["warm_ratio"] <= 3.0 for r in rows)}
 
 
-def main():
-    result = run()
-    if "--json" in sys.argv:
-        print(json.dumps(result, indent=1))
-        return
-    print(f"{'depth':>5} {'warm frame ns':>14} {'warm python ns':>15} {'ratio':>6}"
-          f" {'cold frame ns':>14} {'cold python ns':>15} {'ratio':>6}")
+def format_result(result):
+    out = [f"{'depth':>5} {'warm frame ns':>14} {'warm python ns':>15} {'ratio':>6}"
+           f" {'cold frame ns':>14} {'cold python ns':>15} {'ratio':>6}"]
     for r in result["rows"]:
-        print(f"{r['depth']:>5} {r['warm_frame_ns']:>14.1f} {r['warm_python_ns']:>15.1f} "
-              f"{r['warm_ratio']:>6.2f} {r['cold_frame_ns']:>14.1f} {r['cold_python_ns']:>15.1f}"
-              f" {r['cold_ratio']:>6.2f}")
-    print(f"target: {result['target']}: {'met' if result['met'] else 'MISSED'}")
+        out.append(f"{r['depth']:>5} {r['warm_frame_ns']:>14.1f} {r['warm_python_ns']:>15.1f} "
+                   f"{r['warm_ratio']:>6.2f} {r['cold_frame_ns']:>14.1f} "
+                   f"{r['cold_python_ns']:>15.1f} {r['cold_ratio']:>6.2f}")
+    out.append(f"target: {result['target']}: {'met' if result['met'] else 'MISSED'}")
+    return "\n".join(out)
+
+
+def main():
+    cli(run, format_result)
 
 
 if __name__ == "__main__":

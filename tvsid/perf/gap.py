@@ -8,8 +8,6 @@ ratio reads as "the diagnosis costs this many model evaluations".  No target was
     python benchmarks/gap_bench.py [--json]
 """
 
-import json
-import sys
 
 import numpy as np
 
@@ -20,7 +18,7 @@ from models.modal import corrupt
 from models.space import PAPER_BEAM
 from models.transfer import transfer_modal_data
 
-from ._timing import best_time
+from ._timing import best_time, cli
 
 CANDIDATES = {1: ["added_mass"], 3: ["added_mass", "stiffness_scale", "local_stiffness_loss"],
               7: None}  # None: the whole library (six effects, a support at either end)
@@ -47,16 +45,17 @@ def run(modes=(4, 6, 8), candidates=(1, 3, 7), repeat=1):
     return {"target": None, "rows": rows}
 
 
-def main():
-    result = run()
-    if "--json" in sys.argv:
-        print(json.dumps(result, indent=1))
-        return
-    print(f"{'modes':>5} {'candidates':>10} {'diagnosis s':>12} {'one model s':>12} "
-          f"{'ratio':>7}  effect")
+def format_result(result):
+    out = [f"{'modes':>5} {'candidates':>10} {'diagnosis s':>12} {'one model s':>12} "
+           f"{'ratio':>7}  effect"]
     for r in result["rows"]:
-        print(f"{r['modes']:>5} {r['candidates']:>10} {r['diagnosis_s']:>12.3f} "
-              f"{r['one_evaluation_s']:>12.5f} {r['ratio']:>7.0f}  {r['effect']}")
+        out.append(f"{r['modes']:>5} {r['candidates']:>10} {r['diagnosis_s']:>12.3f} "
+                   f"{r['one_evaluation_s']:>12.5f} {r['ratio']:>7.0f}  {r['effect']}")
+    return "\n".join(out)
+
+
+def main():
+    cli(run, format_result)
 
 
 if __name__ == "__main__":

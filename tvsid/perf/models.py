@@ -10,8 +10,6 @@
     python benchmarks/models_bench.py [--json]
 """
 
-import json
-import sys
 
 import numpy as np
 import scipy.linalg
@@ -21,7 +19,7 @@ from models.exact import exact_modal_data, has_closed_form
 from models.modal import modal_analysis
 from models.space import PAPER_BEAM, SENSOR_FRACTIONS, beam_space
 
-from ._timing import best_time
+from ._timing import best_time, cli
 
 MODELS = ["cantilever", "cantilever_tip_mass", "supported", "supported_added_mass",
           "clamped_supported", "clamped_spring_supported"]
@@ -68,18 +66,19 @@ def run():
     return rows
 
 
+def format_result(rows):
+    return (f"Fig. 7 space: build {1e3 * rows['space_build_s']:.2f} ms (nothing computed); "
+            f"build + every response lazily {1e3 * rows['space_lazy_all_s']:.1f} ms vs eagerly "
+            f"{1e3 * rows['space_eager_all_s']:.1f} ms: ratio {rows['lazy_over_eager']:.2f}; "
+            f"memoized re-read of all {1e6 * rows['memoized_read_s']:.1f} us\n"
+            f"200-element beam: assemble + solve "
+            f"{1e3 * rows['fe_200_assemble_and_solve_s']:.1f} ms vs eigh alone "
+            f"{1e3 * rows['eigh_200_alone_s']:.1f} ms: overhead ratio "
+            f"{rows['fe_overhead_ratio']:.2f}")
+
+
 def main():
-    rows = run()
-    if "--json" in sys.argv:
-        print(json.dumps(rows, indent=1))
-        return
-    print(f"Fig. 7 space: build {1e3 * rows['space_build_s']:.2f} ms (nothing computed); "
-          f"build + every response lazily {1e3 * rows['space_lazy_all_s']:.1f} ms vs eagerly "
-          f"{1e3 * rows['space_eager_all_s']:.1f} ms: ratio {rows['lazy_over_eager']:.2f}; "
-          f"memoized re-read of all {1e6 * rows['memoized_read_s']:.1f} us")
-    print(f"200-element beam: assemble + solve {1e3 * rows['fe_200_assemble_and_solve_s']:.1f} ms"
-          f" vs eigh alone {1e3 * rows['eigh_200_alone_s']:.1f} ms: overhead ratio "
-          f"{rows['fe_overhead_ratio']:.2f}")
+    cli(run, format_result)
 
 
 if __name__ == "__main__":

@@ -12,8 +12,6 @@ Target (issue 5): 100 DOF in under 1 s.
     python benchmarks/paramid_bench.py [--json]
 """
 
-import json
-import sys
 
 import numpy as np
 import scipy.linalg
@@ -25,7 +23,7 @@ from models.space import PAPER_BEAM
 from paramid import EquationError, ef
 from paramid.equation_error import _design, _pattern
 
-from ._timing import best_time
+from ._timing import best_time, cli
 
 
 def problem(n_dof, seed=0):
@@ -73,18 +71,19 @@ def run(sizes=(10, 50, 100, 200)):
             "met": bool(hundred) and hundred[0]["paramid_s"] < 1.0}
 
 
-def main():
-    result = run()
-    if "--json" in sys.argv:
-        print(json.dumps(result, indent=1))
-        return
-    print(f"{'DOF':>4} {'modes':>5} {'paramid s':>10} {'scipy s':>9} {'ratio':>6} "
-          f"{'EF paramid':>11} {'EF scipy':>10} {'EF a priori':>11}")
+def format_result(result):
+    out = [f"{'DOF':>4} {'modes':>5} {'paramid s':>10} {'scipy s':>9} {'ratio':>6} "
+           f"{'EF paramid':>11} {'EF scipy':>10} {'EF a priori':>11}"]
     for r in result["rows"]:
-        print(f"{r['dof']:>4} {r['modes']:>5} {r['paramid_s']:>10.3f} {r['scipy_s']:>9.3f} "
-              f"{r['ratio']:>6.2f} {r['EF_paramid']:>11.3g} {r['EF_scipy']:>10.3g} "
-              f"{r['EF_apriori']:>11.3g}")
-    print(f"target: {result['target']}: {'met' if result['met'] else 'MISSED'}")
+        out.append(f"{r['dof']:>4} {r['modes']:>5} {r['paramid_s']:>10.4f} "
+                   f"{r['scipy_s']:>9.3f} {r['ratio']:>6.3f} {r['EF_paramid']:>11.3g} "
+                   f"{r['EF_scipy']:>10.3g} {r['EF_apriori']:>11.3g}")
+    out.append(f"target: {result['target']}: {'met' if result['met'] else 'MISSED'}")
+    return "\n".join(out)
+
+
+def main():
+    cli(run, format_result)
 
 
 if __name__ == "__main__":

@@ -24,7 +24,8 @@ def _row(area, figure, value, unit, baseline_name, baseline, target=None, met=No
 
 
 def run_report(parts=PARTS, progress=None, workers=2):
-    """Run the benchmarks; returns ``{"table": rows, "scaling": {...}, "seconds": {...}}``."""
+    """Run the benchmarks; returns ``{"table": rows, "scaling": {part: its full result},
+    "seconds": {part: s}}``."""
     from . import frames, gap, models, paramid, search
 
     unknown = set(parts) - set(PARTS)
@@ -67,26 +68,21 @@ def run_report(parts=PARTS, progress=None, workers=2):
                           + (" (extrapolated from 10^5)" if big["exhaustive_extrapolated"]
                              else ""), big["exhaustive_ms"],
                           "< 50 ms with C = eq. 22", se["met"]))
-        scaling["search_vs_N"] = [{k: r[k] for k in ("N", "best_first_C", "eq22_C",
-                                                     "best_first_ms", "exhaustive_C",
-                                                     "exhaustive_ms", "exhaustive_extrapolated")}
-                                  for r in se["rows"]]
+        scaling["search"] = se
     if "paramid" in parts:
         pa = timed("paramid", lambda: paramid.run(sizes=(10, 25, 50, 100)))
         hundred = [r for r in pa["rows"] if r["dof"] == 100][0]
         table.append(_row("paramid", "equation error, 100 DOF", hundred["paramid_s"], "s",
                           "scipy.optimize.least_squares, same problem", hundred["scipy_s"],
                           "< 1 s", pa["met"]))
-        scaling["paramid_vs_dof"] = [{k: r[k] for k in ("dof", "modes", "paramid_s",
-                                                        "scipy_s", "ratio")}
-                                     for r in pa["rows"]]
+        scaling["paramid"] = pa
     if "gap" in parts:
         ga = timed("gap", gap.run)
         full = [r for r in ga["rows"] if r["modes"] == 6 and r["candidates"] == 7][0]
         table.append(_row("gap", "diagnosis, 6 modes, all 7 candidates", full["diagnosis_s"],
                           "s", "one model response (evaluations' worth)",
                           full["one_evaluation_s"]))
-        scaling["gap_vs_modes_and_candidates"] = ga["rows"]
+        scaling["gap"] = ga
     if "distributed" in parts:
         from . import distributed
 
@@ -97,7 +93,7 @@ def run_report(parts=PARTS, progress=None, workers=2):
             table.append(_row("distributed", f"{what} on {workers} Dask workers (same "
                               f"result: {r['same_model_and_C']})", r["dask_s"], "s",
                               "serial, this process", r["serial_s"], None, None))
-        scaling["serial_vs_dask"] = di
+        scaling["distributed"] = di
     return {"table": table, "scaling": scaling, "seconds": seconds}
 
 
@@ -119,33 +115,15 @@ def format_report(report):
         out.append(f"{r['area']:<11} {r['figure']:<{w}} {_num(r['value']):>9} "
                    f"{r['unit']:<3} {r['baseline']:<{b}} {_num(r['baseline_value']):>9} "
                    f"{_num(r['ratio']):>7}  {target}")
-    s = report["scaling"]
-    if "search_vs_N" in s:
-        out += ["", "search: evaluations and time against N (n = 10)",
-                f"{'N':>9} {'C best-first':>12} {'eq. 22':>6} {'ms':>8} {'C exhaustive':>12} "
-                f"{'ms':>10}"]
-        for r in s["search_vs_N"]:
-            mark = " (extrapolated)" if r["exhaustive_extrapolated"] else ""
-            out.append(f"{r['N']:>9} {r['best_first_C']:>12} {r['eq22_C']:>6} "
-                       f"{r['best_first_ms']:>8.3f} {r['exhaustive_C']:>12} "
-                       f"{r['exhaustive_ms']:>10.1f}{mark}")
-    if "paramid_vs_dof" in s:
-        out += ["", "paramid: time against DOF (modes = DOF / 2)",
-                f"{'DOF':>5} {'paramid s':>10} {'scipy s':>9} {'ratio':>6}"]
-        out += [f"{r['dof']:>5} {r['paramid_s']:>10.4f} {r['scipy_s']:>9.4f} "
-                f"{r['ratio']:>6.2f}" for r in s["paramid_vs_dof"]]
-    if "gap_vs_modes_and_candidates" in s:
-        out += ["", "gap: diagnosis time against modes and candidate effects",
-                f"{'modes':>5} {'candidates':>10} {'s':>8} {'model evaluations':>18}  effect"]
-        out += [f"{r['modes']:>5} {r['candidates']:>10} {r['diagnosis_s']:>8.2f} "
-                f"{r['ratio']:>18.0f}  {r['effect']}" for r in s["gap_vs_modes_and_candidates"]]
-    if "serial_vs_dask" in s:
-        d = s["serial_vs_dask"]
-        out += ["", f"distributed: one FE evaluation {1e3 * d['one_evaluation_s']:.1f} ms, "
-                f"{d['workers']}-worker LocalCluster start-up {d['cluster_startup_s']:.1f} s, "
-                f"empty-task round trip {d['task_overhead_ms']:.2f} ms"]
-        out += [f"  {r['strategy']}: serial {r['serial_s']:.2f} s, Dask {r['dask_s']:.2f} s, "
-                f"speed-up {r['speedup']:.2f}" for r in d["rows"]]
+    from . import distributed, gap, paramid, search
+
+    titles = {"search": (search, "search: evaluations and time against N (n = 10)"),
+              "paramid": (paramid, "paramid: time against DOF (modes = DOF / 2)"),
+              "gap": (gap, "gap: diagnosis time against modes and candidate effects"),
+              "distributed": (distributed, "distributed: serial against Dask workers")}
+    for part, result in report["scaling"].items():
+        module, title = titles[part]
+        out += ["", title, module.format_result(result)]
     out += ["", "run time: " + ", ".join(f"{k} {v:.0f} s"
                                          for k, v in report["seconds"].items())]
     return "\n".join(out)

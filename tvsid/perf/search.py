@@ -13,14 +13,13 @@ C = n + (L - 1)(n - 1).
     python benchmarks/search_bench.py [--json] [--exhaustive-max 100000]
 """
 
-import json
 import sys
 
 from search.net import regular_lazy_net
 from search.strategies import best_first, exhaustive
 from search.theory import evaluations_regular
 
-from ._timing import best_time
+from ._timing import best_time, cli
 
 
 def objective(n, depth, target):
@@ -59,22 +58,23 @@ def run(n=10, depths=range(2, 7), exhaustive_max=100_000):
             and big["found_target"], "rows": rows}
 
 
+def format_result(result):
+    out = [f"{'N':>9} {'C best-first':>12} {'eq.22':>6} {'ms':>8} | {'C exhaustive':>12} "
+           f"{'ms':>10} {'ratio':>8}"]
+    for r in result["rows"]:
+        mark = " (extrapolated)" if r["exhaustive_extrapolated"] else ""
+        out.append(f"{r['N']:>9} {r['best_first_C']:>12} {r['eq22_C']:>6} "
+                   f"{r['best_first_ms']:>8.3f} | {r['exhaustive_C']:>12} "
+                   f"{r['exhaustive_ms']:>10.1f} {r['speedup']:>8.0f}{mark}")
+    out.append(f"target: {result['target']}: {'met' if result['met'] else 'MISSED'}")
+    return "\n".join(out)
+
+
 def main():
     cap = 100_000
     if "--exhaustive-max" in sys.argv:
         cap = int(sys.argv[sys.argv.index("--exhaustive-max") + 1])
-    result = run(exhaustive_max=cap)
-    if "--json" in sys.argv:
-        print(json.dumps(result, indent=1))
-        return
-    print(f"{'N':>9} {'C best-first':>12} {'eq.22':>6} {'ms':>8} | {'C exhaustive':>12} "
-          f"{'ms':>10} {'ratio':>8}")
-    for r in result["rows"]:
-        mark = " (extrapolated)" if r["exhaustive_extrapolated"] else ""
-        print(f"{r['N']:>9} {r['best_first_C']:>12} {r['eq22_C']:>6} {r['best_first_ms']:>8.3f}"
-              f" | {r['exhaustive_C']:>12} {r['exhaustive_ms']:>10.1f} {r['speedup']:>8.0f}"
-              f"{mark}")
-    print(f"target: {result['target']}: {'met' if result['met'] else 'MISSED'}")
+    cli(run, format_result, exhaustive_max=cap)
 
 
 if __name__ == "__main__":
