@@ -13,6 +13,7 @@ mass from a root rotational spring, for example).
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass, field
 
@@ -25,6 +26,8 @@ from .effects import EFFECTS, effect_space, fit_effect, response_of
 from .localize import gap_terms, residual_forces, strain_energy_change
 
 __all__ = ["NONE_LEVEL", "Diagnosis", "diagnose"]
+
+log = logging.getLogger(__name__)
 
 NONE_LEVEL = 2.0  # a nominal gap below 2 noise units is "within measurement noise"
 EXPLAINED = 0.5  # the held-out gap must at least halve ...
@@ -87,6 +90,9 @@ def diagnose(nominal, measured, *, holdout=None, noise_freq=0.005, noise_shape=0
                          f"got {n}")
     if measured.positions is None:
         raise ValueError(f"{measured.source}: sensor positions are needed")
+    warning = measured.unresolvable_warning()
+    if warning:
+        log.warning(warning)
     if measured.positions.min() < -1e-9 or measured.positions.max() > nominal.length * (1 + 1e-9):
         raise ValueError(f"{measured.source}: sensor positions lie outside the beam "
                          f"[0, {nominal.length:g}] m")

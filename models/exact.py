@@ -12,7 +12,8 @@ the end; an infinite spring is a fixed DOF).  At the right end (outward normal +
     EI W'' + (kr - omega^2 J) W' = 0,        -(EI W''' - P W') + (kt - omega^2 M) W = 0,
 
 and with the signs of the EI terms reversed at the left end.  The frequency equation is
-det(4 x 4) = 0; roots are bracketed on a fine scan and refined with Brent's method.
+det(4 x 4) = 0; every root is bracketed by the Wittrick-Williams count (an exact
+dynamic-stiffness model, :mod:`models.dynstiff`) and refined with Brent's method.
 The named classical equations (``cos bL cosh bL = -1`` for the cantilever, ...) are given
 too, and checked against this determinant and the published roots in the tests.
 
@@ -26,6 +27,7 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
+from .dynstiff import dsm_frequencies
 from .modal import ModalData, normalize_shapes
 
 __all__ = [
@@ -80,30 +82,32 @@ def _wavenumbers(beam, omega, xp=math):
     return xp.sqrt(root + a), xp.sqrt(root - a)
 
 
-def _basis(l1, l2, x, xp=math):
-    """Rows W, W', W'', W''' of the four basis functions at x (each divided by cosh(l1 L)
-    by the caller's scaling)."""
-    ch, sh, c, s = xp.cosh(l1 * x), xp.sinh(l1 * x), xp.cos(l2 * x), xp.sin(l2 * x)
+def _basis(l1, l2, x, L, xp=math):
+    """Rows W, W', W'', W''' at x of e^(-l1 x), e^(-l1 (L - x)), cos l2 x, sin l2 x.
+
+    The decaying exponentials, one from each end, keep every entry of order one at any
+    frequency; cosh and sinh grow like e^(l1 L) and drowned the sign of the determinant
+    from about the 12th mode on (false roots)."""
+    e1, e2 = xp.exp(-l1 * x), xp.exp(-l1 * (L - x))
+    c, s = xp.cos(l2 * x), xp.sin(l2 * x)
     return np.array([
-        [ch, sh, c, s],
-        [l1 * sh, l1 * ch, -l2 * s, l2 * c],
-        [l1**2 * ch, l1**2 * sh, -(l2**2) * c, -(l2**2) * s],
-        [l1**3 * sh, l1**3 * ch, l2**3 * s, -(l2**3) * c],
+        [e1, e2, c, s],
+        [-l1 * e1, l1 * e2, -l2 * s, l2 * c],
+        [l1**2 * e1, l1**2 * e2, -(l2**2) * c, -(l2**2) * s],
+        [-(l1**3) * e1, l1**3 * e2, l2**3 * s, -(l2**3) * c],
     ])
 
 
 def _matrix(beam, omega, xp=math):
     """The frequency-equation matrix at ``omega``: 4 x 4 for a number (``xp=math``, fast
-    for Brent's method), or a stack (n, 4, 4) for an array of omegas with ``xp=numpy``
-    (the vectorised root scan); the same arithmetic either way."""
+    for Brent's method), or a stack (n, 4, 4) for an array of omegas with ``xp=numpy``;
+    the same arithmetic either way."""
     l1, l2 = _wavenumbers(beam, omega, xp)
     EI, P, L = beam.EI, beam.axial_load, beam.length
     rows = []
     for side, x, sign in (("left", 0.0, -1.0), ("right", L, 1.0)):
         kt, kr, mass, inertia = _end(beam, side)
-        B = _basis(l1, l2, x, xp)
-        if side == "right":
-            B = B / xp.cosh(l1 * L)  # keep the determinant of order one
+        B = _basis(l1, l2, x, L, xp)
         scale = l1  # rows in comparable units: divide by powers of l1
         if math.isinf(kr):
             rows.append(B[1] / scale)
@@ -122,16 +126,13 @@ def _det(beam, omega):
     return float(np.linalg.det(_matrix(beam, omega)))
 
 
-def _dets(beam, omegas):
-    """The determinant at each of ``omegas`` in one vectorised evaluation."""
-    return np.linalg.det(_matrix(beam, np.asarray(omegas, dtype=float), xp=np))
-
-
 def frequencies(beam, n_modes=5):
     """The lowest ``n_modes`` elastic natural frequencies (Hz) from the frequency equation.
 
-    Rigid-body modes (0 Hz) are not returned.  Raises ``ValueError`` for a beam with
-    interior attachments or segments (use the finite-element model there).
+    Every root is bracketed by the Wittrick-Williams count of :mod:`models.dynstiff`, so
+    none is missed or invented, and refined on the closed-form determinant.  Rigid-body
+    modes (0 Hz) are not returned.  Raises ``ValueError`` for a beam with interior
+    attachments or segments (use :mod:`models.transfer` or the finite-element model).
 
     >>> from models.beam import Beam
     >>> b = Beam(1.0, 0.02, 0.005, 70e9, 2700, left="pinned", right="pinned")
@@ -141,32 +142,8 @@ def frequencies(beam, n_modes=5):
     """
     if not has_closed_form(beam):
         raise ValueError("no closed form: the beam has interior attachments or segments")
-    EI, m, L = beam.EI, beam.mass_per_length, beam.length
-
-    def omega_of(bl):
-        return (bl / L) ** 2 * math.sqrt(EI / m)
-
-    # scan bl in steps of pi/64 for sign changes of the determinant (an entire function
-    # of omega, so each is a root), a vectorised block of the scan at a time; refine each
-    # by Brent's method on the scalar determinant
-    roots, step, start, block, k, prev = [], math.pi / 64, 1e-3, 64, 0, None
-    while len(roots) < n_modes:
-        grid = start + step * np.arange(k, k + block)
-        if grid[0] > 1e4:
-            raise RuntimeError(f"found only {len(roots)} roots of the frequency equation")
-        d = _dets(beam, omega_of(grid))
-        if prev is not None:
-            grid, d = np.concatenate([[prev[0]], grid]), np.concatenate([[prev[1]], d])
-        for i in np.flatnonzero((np.sign(d[1:]) != np.sign(d[:-1])) & (d[1:] != 0)):
-            r = brentq(lambda y: _det(beam, omega_of(y)), grid[i], grid[i + 1], xtol=1e-14,
-                       rtol=1e-14)
-            if r > 1e-2:  # below: the basis degenerates at omega = 0 (rigid-body modes)
-                roots.append(r)
-            if len(roots) == n_modes:
-                break
-        prev = (grid[-1], d[-1])
-        k += block
-    return np.array([omega_of(r) / (2 * math.pi) for r in roots])
+    omega = dsm_frequencies(beam, n_modes, det=lambda w: _det(beam, w))
+    return omega / (2 * math.pi)
 
 
 def mode_shape(beam, frequency_hz, x):
@@ -176,12 +153,13 @@ def mode_shape(beam, frequency_hz, x):
     _, _, vt = np.linalg.svd(_matrix(beam, omega))
     coef = vt[-1]
     l1, l2 = _wavenumbers(beam, omega)
+    L = beam.length
     x = np.asarray(x, dtype=float)
-    fine = np.linspace(0, beam.length, 401)
+    fine = np.linspace(0, L, 401)
 
     def w(xs):  # the deflection row of _basis, vectorised over positions
         xs = np.asarray(xs, dtype=float)
-        return np.column_stack([np.cosh(l1 * xs), np.sinh(l1 * xs), np.cos(l2 * xs),
+        return np.column_stack([np.exp(-l1 * xs), np.exp(-l1 * (L - xs)), np.cos(l2 * xs),
                                 np.sin(l2 * xs)]) @ coef
 
     peak = w(fine)

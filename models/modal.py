@@ -74,11 +74,19 @@ class ModalData:
             raise ModalDataError(f"{src}: frequencies must be positive (Hz), got {f.tolist()}")
         if np.any(np.diff(f) < 0):
             raise ModalDataError(f"{src}: frequencies must be sorted ascending, got {f.tolist()}")
+        if np.any(np.diff(f) == 0):
+            i = int(np.flatnonzero(np.diff(f) == 0)[0])
+            raise ModalDataError(f"{src}: modes {i + 1} and {i + 2} have the same frequency "
+                                 f"{f[i]:.6g} Hz; a beam's modes have distinct frequencies")
         object.__setattr__(self, "frequencies_hz", _frozen(f))
         if self.positions is not None:
             x = np.asarray(self.positions, dtype=float).ravel()
             if not np.all(np.isfinite(x)):
                 raise ModalDataError(f"{src}: sensor positions must be finite")
+            values, counts = np.unique(x, return_counts=True)
+            if np.any(counts > 1):
+                raise ModalDataError(f"{src}: sensor position {values[counts > 1][0]:.6g} m is "
+                                     f"given {counts.max()} times; each sensor needs its own")
             object.__setattr__(self, "positions", _frozen(x))
         if self.shapes is not None:
             s = np.asarray(self.shapes, dtype=float)
@@ -87,6 +95,10 @@ class ModalData:
                                      f"shape {s.shape}")
             if not np.all(np.isfinite(s)):
                 raise ModalDataError(f"{src}: mode shapes hold NaN or infinite values")
+            zero = np.flatnonzero(~np.any(s != 0, axis=0))
+            if zero.size:
+                raise ModalDataError(f"{src}: the shape of mode {zero[0] + 1} is zero at every "
+                                     f"sensor")
             if self.positions is not None and self.positions.size != s.shape[0]:
                 raise ModalDataError(f"{src}: {s.shape[0]} shape rows but "
                                      f"{self.positions.size} positions")
@@ -129,6 +141,16 @@ class ModalData:
                 a is not None and b is not None and a.shape == b.shape and np.array_equal(a, b))
         return all(same(getattr(self, k), getattr(other, k)) for k in
                    ("frequencies_hz", "shapes", "positions", "damping_ratios"))
+
+    def unresolvable_warning(self):
+        """A sentence when the shapes cannot tell every mode apart (more modes than
+        sensors: the shapes span at most as many independent vectors as there are
+        sensors, so MAC pairing is ambiguous), else None."""
+        if self.shapes is not None and self.n_modes > self.shapes.shape[0]:
+            return (f"{self.source}: {self.n_modes} modes but {self.shapes.shape[0]} sensors; "
+                    f"shapes of more modes than sensors cannot all be told apart by MAC, "
+                    f"so the pairing of modes leans on the frequencies")
+        return None
 
     def normalized(self):
         """Shapes scaled to a largest magnitude of 1 (that entry positive)."""

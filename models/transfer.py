@@ -10,9 +10,14 @@ gives::
     M+ = M- + (kr - omega^2 J) theta,        Q+ = Q- - (kt - omega^2 M) w.
 
 Each end condition leaves two unknowns at the left end and two conditions at the right;
-the frequency equation is a 2 x 2 determinant, bracketed on a scan and refined by Brent's
-method.  Attachments at the ends and interior ones are treated alike.  Used to make
-"measured" data from physics independent of the finite elements that are identified.
+the frequency equation is a 2 x 2 determinant.  Every root is bracketed by the
+Wittrick-Williams count of the same beam's exact dynamic stiffness
+(:mod:`models.dynstiff`), so no root is missed or invented; it is refined on this
+determinant where the count confirms it, else (high modes, where the products of
+``cosh`` terms drown the determinant's sign) on the dynamic stiffness.  Mode shapes come
+from the dynamic stiffness's null vector and each member's exact solution.  Attachments
+at the ends and interior ones are treated alike.  Used to make "measured" data from
+physics independent of the finite elements that are identified.
 """
 
 from __future__ import annotations
@@ -20,8 +25,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.optimize import brentq
-
+from .dynstiff import dsm_frequencies, dsm_mode_shape
 from .modal import ModalData, normalize_shapes
 
 __all__ = ["transfer_frequencies", "transfer_modal_data", "transfer_mode_shape"]
@@ -104,50 +108,13 @@ def transfer_frequencies(beam, n_modes=5):
     >>> round(float(f[1] / f[0]), 4)  # (4.69409 / 1.87510)^2
     6.2669
     """
-    EI, m, L = beam.EI, beam.mass_per_length, beam.length
-
-    def omega_of(bl):
-        return (bl / L) ** 2 * math.sqrt(EI / m)
-
-    roots, step, bl = [], math.pi / 96, 1e-3
-    prev = _det(beam, omega_of(bl))
-    while len(roots) < n_modes:
-        if bl > 1e4:
-            raise RuntimeError(f"found only {len(roots)} roots of the frequency equation")
-        nxt = bl + step
-        d = _det(beam, omega_of(nxt))
-        if np.sign(d) != np.sign(prev) and d != 0:
-            r = brentq(lambda y: _det(beam, omega_of(y)), bl, nxt, xtol=1e-13, rtol=1e-13)
-            if r > 1e-2:  # below: rigid-body modes, where the basis degenerates
-                roots.append(r)
-        bl, prev = nxt, d
-    return np.array([omega_of(r) / (2 * math.pi) for r in roots])
+    omega = dsm_frequencies(beam, n_modes, det=lambda w: _det(beam, w))
+    return omega / (2 * math.pi)
 
 
 def transfer_mode_shape(beam, frequency_hz, x):
     """Deflection at ``x`` (m) of the mode at ``frequency_hz``, largest magnitude 1."""
-    omega = 2 * math.pi * frequency_hz
-    _, _, vt = np.linalg.svd(_end_matrix(beam, omega))
-    s0 = np.zeros(4)
-    s0[list(_FREE_AT_LEFT[beam.left])] = vt[-1]
-    xs = np.asarray(x, dtype=float)
-    fine = np.union1d(np.linspace(0, beam.length, 401), xs)
-    w = np.empty(fine.size)
-    stations = _stations(beam)
-    start = _point(beam, 0.0, omega) @ s0
-    cuts = [(x0, x1) for x0, x1 in zip(stations, stations[1:], strict=False)]
-    states = [start]
-    for x0, x1 in cuts[:-1]:
-        EI, m = _section(beam, x0, x1)
-        states.append(_point(beam, x1, omega) @ _field(EI, m, beam.axial_load, omega,
-                                                          x1 - x0) @ states[-1])
-    for i, xi in enumerate(fine):
-        k = min(int(np.searchsorted(stations, xi, side="right")) - 1, len(cuts) - 1)
-        x0, x1 = cuts[k]
-        EI, m = _section(beam, x0, x1)
-        w[i] = (_field(EI, m, beam.axial_load, omega, xi - x0) @ states[k])[0]
-    peak = w[np.argmax(abs(w))]
-    return np.interp(xs, fine, w / peak)
+    return dsm_mode_shape(beam, 2 * math.pi * frequency_hz, x)
 
 
 def transfer_modal_data(beam, n_modes, positions, *, source="transfer matrices"):

@@ -47,6 +47,9 @@ def root_of(kb):
 
 def fit_sensors(root, measured):
     """Compute model responses where the measurement was taken (and as many modes)."""
+    warning = measured.unresolvable_warning()
+    if warning:
+        log.warning(warning)
     if measured.positions is not None:
         length = root.get("length")
         x = measured.positions
