@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
 from .dynstiff import dsm_frequencies, dsm_mode_shape
 from .modal import ModalData, normalize_shapes
 
