@@ -330,12 +330,23 @@ def _shape_rows(nodes, x):
 
 
 def _mesh(beam, n_elements):
-    """Uniform nodes plus a node at every attachment and segment boundary."""
-    base = np.linspace(0.0, beam.length, n_elements + 1)
-    extra = [a.position for a in beam.attachments]
-    extra += [x for s in beam.segments for x in (s.start, s.end)]
+    """Uniform nodes plus a node at every attachment and segment boundary.
+
+    A uniform node closer than 0.3 of an element to such a feature is moved onto it
+    rather than kept beside it: a sliver element (0.1 mm in a 3 mm mesh, stiffness
+    ~1e7 times its neighbours') drowns the low eigenvalues in round-off (a mass with
+    rotary inertia 0.1 mm off a node put the first mode 15% low)."""
+    L = beam.length
+    base = np.linspace(0.0, L, n_elements + 1)
+    extra = np.unique([a.position for a in beam.attachments]
+                      + [x for s in beam.segments for x in (s.start, s.end)])
+    if extra.size:
+        h = L / n_elements
+        near = np.min(abs(base[:, None] - extra[None, :]), axis=1) < 0.3 * h
+        near[[0, -1]] = False  # the ends stay
+        base = base[~near]
     nodes = np.unique(np.concatenate([base, extra]))
-    tol = 1e-9 * beam.length
+    tol = 1e-9 * L
     keep = np.concatenate([[True], np.diff(nodes) > tol])
     nodes = nodes[keep]
     for x in extra:  # snap near-duplicates onto the requested positions
