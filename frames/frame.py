@@ -28,6 +28,7 @@ Frames are made by a :class:`frames.KnowledgeBase`, which owns the ISA links.
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 
 from .errors import FrameError, InheritanceError, RequireError, SlotMissing, UnknownSelector
@@ -127,10 +128,21 @@ class Explanation:
 class _Reads:
     """The slots one running demon has read; compared by identity."""
 
-    __slots__ = ("pairs",)
+    __slots__ = ("pairs", "frame", "slot")
+
+    def __init__(self, frame, slot):
+        self.pairs = set()
+        self.frame, self.slot = frame, slot
+
+
+class Reading(threading.local):
+    """The demons running now, per thread (a knowledge base holds one): reads made while
+    a demon runs are its dependencies, and only the reads of its own thread.  (The
+    knowledge base's ``_running`` list, shared by all threads, holds every running demon:
+    a read tests it first, so the thread-local lookup costs nothing when none runs.)"""
 
     def __init__(self):
-        self.pairs = set()
+        self.stack = []
 
 
 def _name(x):
@@ -190,7 +202,7 @@ class Frame:
     """
 
     __slots__ = ("name", "kb", "parents", "precedence", "_slots", "_methods", "_children",
-                 "_resolved", "_memo", "_dependents", "_stack", "__weakref__")
+                 "_resolved", "_memo", "_dependents", "_reading", "_running", "__weakref__")
 
     def __init__(self, name, kb):
         self.name = name
@@ -203,7 +215,8 @@ class Frame:
         self._resolved = {}  # read acceleration: slot -> value; never semantic
         self._memo = {}  # demon results of *this* frame as receiver
         self._dependents = {}  # slot -> {(frame, slot)} memo entries that read it here
-        self._stack = kb._reading  # demons running now (shared by the knowledge base)
+        self._reading = kb._reading  # demons running now, per thread (the KB's)
+        self._running = kb._running  # one entry per demon running in any thread
 
     def __repr__(self):
         isa = " isa " + ", ".join(p.name for p in self.parents) if self.parents else ""
@@ -212,8 +225,8 @@ class Frame:
     # -- reading -----------------------------------------------------------------
     def get(self, slot):
         """The slot's value as this frame sees it; :class:`SlotMissing` if none."""
-        if self._stack:  # a demon is running: it depends on this read
-            for reads in self._stack:
+        if self._running:  # a demon runs somewhere: if in this thread, it depends on this
+            for reads in self._reading.stack:
                 reads.pairs.add((self, slot))
         try:
             return self._resolved[slot]
@@ -223,9 +236,8 @@ class Frame:
 
     def explain(self, slot):
         """Read ``slot`` and say how it resolved (an :class:`Explanation`)."""
-        if self._stack:
-            for reads in self._stack:
-                reads.pairs.add((self, slot))
+        for reads in self._reading.stack:
+            reads.pairs.add((self, slot))
         return self._find(slot)
 
     def _candidates(self):
@@ -234,14 +246,11 @@ class Frame:
         if self.kb.order == "Z":  # nearest frame wins, LOOPS and CLOS
             for i, f in enumerate(prec):
                 yield i, f, "value"
-                if i == 0:
-                    yield 0, f, "cache"
                 yield i, f, "default"
                 yield i, f, "if_needed"
         else:  # "N": values anywhere, then defaults, then demons (FRL fget-n)
             for i, f in enumerate(prec):
                 yield i, f, "value"
-            yield 0, self, "cache"
             for facet in ("default", "if_needed"):
                 for i, f in enumerate(prec):
                     yield i, f, facet
@@ -254,16 +263,16 @@ class Frame:
 
     def _scan(self, slot, candidates):
         for pos, f, facet in candidates:
-            if facet == "cache":
-                if slot in self._memo:
-                    return Explanation(self.name, slot, "cache", 0, self._memo[slot],
-                                       cache_hit=True)
-                continue
             facets = f._slots.get(slot)
             x = NOTHING if facets is None else getattr(facets, facet)
             if x is NOTHING:
                 continue
             if facet == "if_needed":
+                # the receiver's memo of this demon's result answers where the demon sits
+                # in the read order, so wrappers nearer than the demon shape it every time
+                if slot in self._memo:
+                    return Explanation(f.name, slot, facet, pos, self._memo[slot],
+                                       cache_hit=True)
                 return Explanation(f.name, slot, facet, pos, self._run_demon(slot, x),
                                    demon_run=True)
             if isinstance(x, ActiveValue):
@@ -281,17 +290,24 @@ class Frame:
         raise SlotMissing(self.name, slot)
 
     def _run_demon(self, slot, demon):
-        reads = _Reads()
-        self._stack.append(reads)
+        stack = self._reading.stack
+        for i, running in enumerate(stack):
+            if running.frame is self and running.slot == slot:
+                cycle = " -> ".join(f"{r.frame.name}.{r.slot}" for r in stack[i:])
+                raise FrameError(f"frame {self.name!r}, slot {slot!r}: its if_needed demon "
+                                 f"needs its own value (cycle {cycle} -> {self.name}.{slot})")
+        reads = _Reads(self, slot)
+        stack.append(reads)
+        self._running.append(reads)
         try:
             value = demon(self, slot)
         finally:
-            for i in range(len(self._stack) - 1, -1, -1):  # remove *this* record
-                if self._stack[i] is reads:
-                    del self._stack[i]
+            for i in range(len(stack) - 1, -1, -1):  # remove *this* record
+                if stack[i] is reads:
+                    del stack[i]
                     break
-        self._memo[slot] = value
-        self._resolved[slot] = value
+            self._running.remove(reads)
+        self._memo[slot] = value  # the read acceleration is set by _find, outside wrappers
         reads.pairs.add((self, slot))  # a new value or default here would shadow it
         for frame, read in reads.pairs:
             frame._dependents.setdefault(read, set()).add((self, slot))
@@ -341,14 +357,7 @@ class Frame:
         stored does nothing; otherwise the ``if_added`` demons fire, most specific
         first, with ``(self, slot, new, old)``.
         """
-        for f in self.precedence:
-            facets = f._slots.get(slot)
-            if facets is not None and facets.require is not NOTHING:
-                if not facets.require(value):
-                    raise RequireError(
-                        f"frame {self.name!r}, slot {slot!r}: value {value!r} refused by "
-                        f"the require facet of frame {f.name!r} "
-                        f"({getattr(facets.require, '__qualname__', facets.require)!r})")
+        self._check_require(slot, value)
         facets = self._slots.get(slot)
         if facets is None:
             facets = self._slots[slot] = _Slot()
@@ -368,6 +377,26 @@ class Frame:
             facets.value = value
         self._changed(slot)
         self._fire("if_added", slot, value, old)
+
+    def _check_require(self, slot, value, what="value", extra=None):
+        """Every ``require`` along the precedence list (and ``extra``, a predicate being
+        defined) must accept ``value``; a predicate that raises refuses it too."""
+        checks = [(f.name, f._slots[slot].require) for f in self.precedence
+                  if slot in f._slots and f._slots[slot].require is not NOTHING]
+        if extra is not None:
+            checks.insert(0, (self.name, extra))
+        for owner, require in checks:
+            name = getattr(require, "__qualname__", require)
+            try:
+                ok = require(value)
+            except Exception as exc:  # noqa: BLE001 - a user predicate: any error refuses
+                raise RequireError(f"frame {self.name!r}, slot {slot!r}: the require facet of "
+                                   f"frame {owner!r} ({name!r}) raised "
+                                   f"{type(exc).__name__} on {what} {value!r}: {exc}") from exc
+            if not ok:
+                raise RequireError(f"frame {self.name!r}, slot {slot!r}: {what} {value!r} "
+                                   f"refused by the require facet of frame {owner!r} "
+                                   f"({name!r})")
 
     def remove(self, slot):
         """Remove this frame's own value of ``slot``; the ``if_removed`` demons fire."""
@@ -402,11 +431,17 @@ class Frame:
             raise FrameError(f"frame {self.name!r}, slot {slot!r}: unknown facet(s) "
                              f"{sorted(bad)}; expected some of {list(FACETS[1:])} "
                              f"(write values with put)")
-        own = self._slots.setdefault(slot, _Slot())
         for facet, x in facets.items():
             if facet != "default" and x is not NOTHING and not callable(x):
                 raise FrameError(f"frame {self.name!r}, slot {slot!r}: facet {facet!r} "
                                  f"must be callable, got {x!r}")
+        default = facets.get("default", self.facet(slot, "default"))
+        require = facets.get("require")
+        if default is not NOTHING and ("default" in facets or require):
+            # a default is read like a value: it must pass the same requires
+            self._check_require(slot, default, "default", extra=require or None)
+        own = self._slots.setdefault(slot, _Slot())
+        for facet, x in facets.items():
             setattr(own, facet, x)
         if own.empty():
             del self._slots[slot]

@@ -14,7 +14,16 @@ from pathlib import Path
 import networkx as nx
 
 from .errors import FrameError, InheritanceError, KnowledgeBaseError, UnknownFrame
-from .frame import FACETS, NOTHING, QUALIFIERS, ActiveValue, Frame, _Slot, c3_linearization
+from .frame import (
+    FACETS,
+    NOTHING,
+    QUALIFIERS,
+    ActiveValue,
+    Frame,
+    Reading,
+    _Slot,
+    c3_linearization,
+)
 
 __all__ = ["KnowledgeBase", "dotted_name", "resolve_dotted"]
 
@@ -99,7 +108,8 @@ class KnowledgeBase:
             raise FrameError(f"unknown read order {order!r}; expected 'Z' or 'N'")
         self._order = order
         self._frames = {}
-        self._reading = []  # records of the demons running now (frames share this list)
+        self._reading = Reading()  # the demons running now, per thread (frames share it)
+        self._running = []  # every demon running now, in any thread
 
     @property
     def order(self):
@@ -197,9 +207,28 @@ class KnowledgeBase:
             raise InheritanceError(
                 f"frame {frame.name!r} still has children "
                 f"{[c.name for c in frame._children]}; unlink or delete them first")
+        # all or nothing: only slots that store a value are removed (an active value that
+        # wraps an inherited value stores none); should an if_removed demon raise, the
+        # values already removed are put back as they were and the frame stays
+        stored = []
         for slot in frame.own_slots():
-            if frame.facet(slot, "value") is not NOTHING:
-                frame.remove(slot)
+            v = frame.facet(slot, "value")
+            holder = v.chain()[-1] if isinstance(v, ActiveValue) else None
+            if (holder.inner if holder is not None else v) is not NOTHING:
+                stored.append((slot, v, holder, holder.inner if holder is not None else v))
+        done = []
+        try:
+            for item in stored:
+                done.append(item)  # before: remove takes the value, then fires demons
+                frame.remove(item[0])
+        except BaseException:
+            for slot, _v, holder, inner in done:
+                if holder is not None:
+                    holder.inner = inner
+                else:
+                    frame._slots.setdefault(slot, _Slot()).value = inner
+                frame._changed(slot)
+            raise
         self._detach(frame)
 
     def _detach(self, frame):
@@ -242,11 +271,14 @@ class KnowledgeBase:
         return n
 
     def flattened(self, frames=None):
-        """A replicated copy: each frame (all, or those named) alone, with no parents,
-        storing as a value every slot it resolves through a value or a default.
+        """A replicated copy: each frame (all, or those named) alone, with no parents, that
+        reads every slot as the original does.
 
-        Demons and requires are copied from the nearest frame holding them, not run; the
-        most specific method of each selector and qualifier is copied (method
+        A slot the original resolves through a value or a default is stored as a value;
+        one it resolves through a demon gets that demon (run later, with the copy as
+        receiver); active values along the way are copied around what they wrap.
+        Requires and the other demons are copied from the nearest frame holding them;
+        the most specific method of each selector and qualifier is copied (method
         combination across frames is not kept).  Compare ``count_values`` of the two.
         """
         flat = KnowledgeBase(order=self._order)
@@ -254,13 +286,27 @@ class KnowledgeBase:
             g = flat.create(f.name)
             for slot in f.slot_names():
                 for facet in _CALLABLE_FACETS:
+                    if facet == "if_needed":
+                        continue
                     fn = next((a.facet(slot, facet) for a in f.precedence
                                if a.facet(slot, facet) is not NOTHING), NOTHING)
                     if fn is not NOTHING:
-                        g.define(slot, **{facet: fn})
-                how = _data_resolution(f, slot)
-                if how is not NOTHING:
-                    g._slots.setdefault(slot, _Slot()).value = how  # a copy: no demons fire
+                        g._slots.setdefault(slot, _Slot()).__setattr__(facet, fn)
+                wrappers, how = _resolution(f, slot)
+                own = g._slots.setdefault(slot, _Slot())
+                base = NOTHING
+                if how[0] == "data":
+                    base = how[1]
+                elif how[0] == "demon":
+                    own.if_needed = how[1]
+                if wrappers:
+                    chain = [ActiveValue(NOTHING, av.get, av.put, av.precedence)
+                             for av in wrappers]
+                    Frame._rechain(own, chain, base)  # a copy: no demons fire
+                elif base is not NOTHING:
+                    own.value = base
+                if own.empty():
+                    del g._slots[slot]
             for a in reversed(f.precedence):
                 for selector, fns in a._methods.items():
                     for q, fn in fns.items():
@@ -378,20 +424,24 @@ class KnowledgeBase:
         return [self._frames[n] for n in nx.topological_sort(self.graph())]
 
 
-def _data_resolution(frame, slot):
-    """What ``frame`` reads for ``slot`` from values or defaults only (no demons run)."""
-    for f in frame.precedence:
-        v = f.facet(slot, "value")
-        if isinstance(v, ActiveValue):
-            v = v.chain()[-1].inner
-        if v is not NOTHING:
-            return v
-        if frame.kb.order == "Z" and f.facet(slot, "default") is not NOTHING:
-            return f.facet(slot, "default")
-    for f in frame.precedence:
-        if f.facet(slot, "default") is not NOTHING:
-            return f.facet(slot, "default")
-    return NOTHING
+def _resolution(frame, slot):
+    """How ``frame`` reads ``slot``, without running anything: (the active values met on
+    the way, outermost first; ``("data", value)``, ``("demon", fn)`` or ``("none",)``)."""
+    wrappers = []
+    for _pos, f, facet in frame._candidates():
+        x = f.facet(slot, facet)
+        if x is NOTHING:
+            continue
+        if facet == "if_needed":
+            return wrappers, ("demon", x)
+        if isinstance(x, ActiveValue):
+            chain = x.chain()
+            wrappers.extend(chain)
+            if chain[-1].inner is NOTHING:
+                continue  # it wraps what would resolve otherwise
+            return wrappers, ("data", chain[-1].inner)
+        return wrappers, ("data", x)
+    return wrappers, ("none",)
 
 
 def _saved_name(fn, where):
