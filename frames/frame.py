@@ -144,6 +144,9 @@ class Reading(threading.local):
     def __init__(self):
         self.stack = []
 
+    def __reduce__(self):  # a copy (an executor's pickle) starts with no demon running
+        return (Reading, ())
+
 
 def _name(x):
     return getattr(x, "name", x)

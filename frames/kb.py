@@ -6,14 +6,13 @@ import importlib
 import json
 import logging
 import math
-import os
-import tempfile
 import tomllib
 from pathlib import Path
 
 import networkx as nx
 
 from .errors import FrameError, InheritanceError, KnowledgeBaseError, UnknownFrame
+from .files import atomic_write
 from .frame import (
     FACETS,
     NOTHING,
@@ -359,14 +358,8 @@ class KnowledgeBase:
         else:
             raise KnowledgeBaseError(f"{path}: unknown knowledge-base format "
                                      f"{path.suffix!r}; expected .json or .toml")
-        fd, tmp = tempfile.mkstemp(dir=path.parent or ".", prefix=f".{path.name}.")
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as out:
-                out.write(text)
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        atomic_write(path, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"),
+                     error=KnowledgeBaseError)
 
     @classmethod
     def from_file(cls, path):

@@ -2,9 +2,9 @@
 (per mode and along the beam), which unmodelled effect of the library causes it (fitted
 on training modes, scored on held-out ones), and how far the gap shrinks once added."""
 
-from .diagnose import Diagnosis, diagnose
+from .diagnose import Diagnosis, DiagnosisError, diagnose
 from .effects import EFFECTS, FAMILIES, Effect, FitResult, effect_space, fit_effect, response_of
 from .localize import gap_terms, residual_forces
 
-__all__ = ["EFFECTS", "FAMILIES", "Diagnosis", "Effect", "FitResult", "diagnose",
+__all__ = ["EFFECTS", "FAMILIES", "Diagnosis", "DiagnosisError", "Effect", "FitResult", "diagnose",
            "effect_space", "fit_effect", "gap_terms", "residual_forces", "response_of"]

@@ -25,9 +25,13 @@ from search.strategies import exhaustive
 from .effects import EFFECTS, effect_space, fit_effect, response_of
 from .localize import gap_terms, residual_forces, strain_energy_change
 
-__all__ = ["NONE_LEVEL", "Diagnosis", "diagnose"]
+__all__ = ["NONE_LEVEL", "Diagnosis", "DiagnosisError", "diagnose"]
 
 log = logging.getLogger(__name__)
+
+
+class DiagnosisError(ValueError):
+    """A diagnosis that the data or the options given cannot support."""
 
 NONE_LEVEL = 2.0  # a nominal gap below 2 noise units is "within measurement noise"
 EXPLAINED = 0.5  # the held-out gap must at least halve ...
@@ -82,23 +86,23 @@ def diagnose(nominal, measured, *, holdout=None, noise_freq=0.005, noise_shape=0
     """
     known = {e.name for e in EFFECTS} | {e.label for e in EFFECTS}
     if effects is not None and not set(effects) <= known:
-        raise ValueError(f"unknown effects {sorted(set(effects) - known)}; expected some of "
+        raise DiagnosisError(f"unknown effects {sorted(set(effects) - known)}; expected some of "
                          f"{sorted(known)}")
     n = measured.n_modes
     if n < 3:
-        raise ValueError(f"{measured.source}: the gap diagnosis needs at least three modes, "
+        raise DiagnosisError(f"{measured.source}: the gap diagnosis needs at least three modes, "
                          f"got {n}")
     if measured.positions is None:
-        raise ValueError(f"{measured.source}: sensor positions are needed")
+        raise DiagnosisError(f"{measured.source}: sensor positions are needed")
     warning = measured.unresolvable_warning()
     if warning:
         log.warning(warning)
     if measured.positions.min() < -1e-9 or measured.positions.max() > nominal.length * (1 + 1e-9):
-        raise ValueError(f"{measured.source}: sensor positions lie outside the beam "
+        raise DiagnosisError(f"{measured.source}: sensor positions lie outside the beam "
                          f"[0, {nominal.length:g}] m")
     h = max(1, math.ceil(n / 3)) if holdout is None else int(holdout)
     if not 1 <= h <= n - 2:
-        raise ValueError(f"holdout must leave at least two training modes: 1..{n - 2}, "
+        raise DiagnosisError(f"holdout must leave at least two training modes: 1..{n - 2}, "
                          f"got {h}")
     train, held = list(range(n - h)), list(range(n - h, n))
     x = measured.positions

@@ -66,7 +66,8 @@ class Segment:
 
 
 def _check_positive(name, value):
-    if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+    if not (isinstance(value, int | float) and not isinstance(value, bool)
+            and math.isfinite(value) and value > 0):
         raise ValueError(f"beam {name} must be a positive finite number, got {value!r}")
 
 
@@ -95,6 +96,13 @@ class Beam:
     def __post_init__(self):
         for name in ("length", "width", "height", "youngs_modulus", "density"):
             _check_positive(name, getattr(self, name))
+        # the frequency scale sqrt(EI / m) / L^2 (rad/s) must leave room for the squares
+        # the solvers take of omega^2 (up to a thousand modes): 1e308 Pa overflowed there
+        w0 = math.sqrt(self.EI / self.mass_per_length) / self.length**2
+        if not 1e-60 < w0 < 1e60:
+            raise ValueError(f"beam youngs_modulus {self.youngs_modulus:g} Pa, density "
+                             f"{self.density:g} kg/m^3 and dimensions give a frequency scale "
+                             f"of {w0:.3g} rad/s, beyond what floating point can solve")
         if not (0 <= self.poisson_ratio < 0.5):
             raise ValueError(f"beam poisson_ratio must be in [0, 0.5), got {self.poisson_ratio!r}")
         for side in ("left", "right"):

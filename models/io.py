@@ -14,12 +14,13 @@ Every problem is a :class:`ModalDataError` naming the file.
 from __future__ import annotations
 
 import json
+import logging
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from frames.files import atomic_write
 
 from .modal import ModalData, ModalDataError
 
@@ -28,6 +29,8 @@ __all__ = ["UFF_SUFFIXES", "read_beam", "read_json", "read_modal", "read_uff", "
            "write_uff"]
 
 UFF_SUFFIXES = (".uff", ".unv")
+
+log = logging.getLogger(__name__)
 
 
 def read_modal(path, **options):
@@ -57,7 +60,22 @@ def write_modal(modal, path):
 
 
 # -- JSON ---------------------------------------------------------------------------------
+def _booleans(x):
+    """Whether nested lists ``x`` hold a JSON true/false (which numpy reads as 1/0)."""
+    stack = [x]
+    while stack:
+        y = stack.pop()
+        if isinstance(y, bool):
+            return True
+        if isinstance(y, list):
+            stack.extend(y)
+    return False
+
+
 def _numbers(x, where, path, ndim):
+    if _booleans(x):
+        raise ModalDataError(f"{path}: '{where}' must be numbers, got true/false in "
+                             f"{json.dumps(x)[:80]}")
     try:
         a = np.array(x, dtype=float)
     except (TypeError, ValueError):
@@ -76,6 +94,9 @@ def _parse(path, parse, kind):
         raise ModalDataError(f"{path}: cannot read ({exc.strerror})") from None
     except (ValueError, UnicodeDecodeError) as exc:  # TOMLDecodeError is a ValueError
         raise ModalDataError(f"{path}: not valid {kind} ({exc})") from None
+    except RecursionError:
+        raise ModalDataError(f"{path}: not {kind} modal data (nested too deeply to read)"
+                             ) from None
 
 
 def read_json(path):
@@ -102,15 +123,8 @@ def read_json(path):
 
 
 def _atomic_write(path, write):
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
-    os.close(fd)
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    """The whole file or nothing, with the user's umask; errors name ``path``."""
+    atomic_write(path, write, error=ModalDataError)
 
 
 def write_json(modal, path):
@@ -125,6 +139,7 @@ def _sets(path):
         raise ModalDataError(f"{path}: cannot read (no such file)")
     if path.stat().st_size == 0:
         raise ModalDataError(f"{path}: empty file")
+    _check_complete(path)
     try:
         uff = pyuff.UFF(str(path))
         types = list(uff.get_set_types())
@@ -135,6 +150,25 @@ def _sets(path):
     if not types:
         raise ModalDataError(f"{path}: no UFF datasets found")
     return sets if isinstance(sets, list) else [sets]
+
+
+def _check_complete(path):
+    """A UFF file is datasets each opened and closed by a tag ``    -1``: a file cut short
+    (mid-dataset, or without its final ``-1``) is an error, never a shorter file (pyuff
+    pairs the tags, reads the complete datasets and drops the rest without a word).  The
+    tags are found by pyuff's own rule (``    -1`` then a line end, the end of the file,
+    or blanks to column 80), so binary 58b data is delimited as pyuff reads it."""
+    data = Path(path).read_bytes()
+    tags, at = [], data.find(b"    -1")
+    while at != -1:
+        after = data[at + 6:at + 80]
+        if at + 6 == len(data) or data[at + 6] in (10, 13) or (
+                len(after) == 74 and after == b" " * 74):
+            tags.append(at)
+        at = data.find(b"    -1", at + 1)
+    if len(tags) % 2 or (tags and data[tags[-1] + 6:].strip()):
+        raise ModalDataError(f"{path}: the file ends inside a dataset (cut short?): it holds "
+                             f"{len(tags) // 2} complete datasets and the start of another")
 
 
 def _node_positions(sets, nodes, positions, path):
@@ -248,6 +282,8 @@ def write_uff(modal, path, *, node_numbers=None):
 
 BEAM_KEYS = {"length", "width", "height", "youngs_modulus", "density", "poisson_ratio",
              "left", "right"}
+UNITS = {"length": "m", "width": "m", "height": "m", "youngs_modulus": "Pa",
+         "density": "kg/m^3", "poisson_ratio": "dimensionless"}
 
 
 def read_beam(path):
@@ -268,7 +304,20 @@ def read_beam(path):
     missing = {"length", "width", "height", "youngs_modulus", "density"} - set(spec)
     if missing:
         raise ModalDataError(f"{path}: [beam] lacks {sorted(missing)}")
+    for key, value in spec.items():
+        if key in ("left", "right"):
+            if not isinstance(value, str):
+                raise ModalDataError(f"{path}: [beam] {key} must be a string (an end "
+                                     f"condition), got {json.dumps(value, default=str)}")
+        elif isinstance(value, bool) or not isinstance(value, int | float):
+            raise ModalDataError(f"{path}: [beam] {key} must be a number ({UNITS[key]}), got "
+                                 f"{json.dumps(value, default=str)}")
     try:
-        return Beam(**spec)
+        beam = Beam(**spec)
     except (TypeError, ValueError) as exc:
         raise ModalDataError(f"{path}: {exc}") from None
+    if beam.length > 100 or max(beam.width, beam.height) > beam.length:
+        log.warning("%s: length %g m, width %g m, height %g m: these look like millimetres; "
+                    "the beam spec is in SI units (m)", path, beam.length, beam.width,
+                    beam.height)
+    return beam

@@ -3,21 +3,84 @@
 import argparse
 import json
 import logging
+import math
 import sys
+from pathlib import Path
 
-from frames import FrameError
+from .errors import UsageError
 
 __all__ = ["main"]
 
 log = logging.getLogger("tvsid")
 
-class UsageError(Exception):
-    """Bad input: one line on stderr, exit status 2."""
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors in one line (no usage block): exit status 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _number(text, *, low=0.0, strict=False):
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(x) or x < low or (strict and x == low):
+        raise argparse.ArgumentTypeError(
+            f"expected a finite number {'>' if strict else '>='} {low:g}, got {text!r}")
+    return x
+
+
+def _nonnegative(text):
+    return _number(text)
+
+
+def _positive(text):
+    return _number(text, strict=True)
+
+
+def _count(text):
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"expected at least 1, got {text!r}")
+    return n
+
+
+def _folder_for_output(path, flag):
+    """``path`` can be made a folder of pictures: it is one, or nothing is there yet."""
+    if path is not None and Path(path).exists() and not Path(path).is_dir():
+        raise UsageError(f"{flag} {path}: not a folder (a file of that name exists)")
+
+
+def _file_for_output(path, flag, suffixes):
+    """``path`` can be written: a known suffix, in a folder that exists."""
+    if path is None:
+        return
+    p = Path(path)
+    if p.suffix.lower() not in suffixes:
+        raise UsageError(f"{flag} {path}: expected a file name ending in "
+                         f"{' or '.join(suffixes)}")
+    if not p.parent.is_dir():
+        raise UsageError(f"{flag} {path}: the folder {p.parent} does not exist")
+    if p.is_dir():
+        raise UsageError(f"{flag} {path}: is a folder, expected a file name")
+
+
+def _band(args):
+    if getattr(args, "band", None) is not None:
+        lo, hi = args.band
+        if not lo < hi:
+            raise UsageError(f"--band {lo:g} {hi:g}: expected LO < HI (Hz)")
 
 
 def _demo(args):
     from .demo import format_demo, run_demo
 
+    _folder_for_output(args.plots, "--plots")
     result = run_demo(plots=args.plots)
     print(f"tvsid demo: plots written to {args.plots}", file=sys.stderr)
     print(json.dumps(result, indent=1, default=str) if args.json else format_demo(result))
@@ -28,13 +91,14 @@ MEASURED = ("modal data (.uff/.unv datasets 15 + 55, or .json), or a UFF file of
             "(dataset 58), whose modes are extracted first")
 
 PAPER = {"fig8": "first frequencies and cantilever mode of Fig. 8",
-         "search": "Fig. 8's identification runs with 10% noise, per strategy",
+         "search": "Fig. 8's identification runs with 10%% noise, per strategy",
          "fig10": "EF with model + parameter ID against parameter ID alone"}
 
 
 def _paper(args):
     from . import paper
 
+    _folder_for_output(args.plot, "--plot")
     if args.item == "fig8":
         result, text = paper.fig8(), paper.format_fig8
     elif args.item == "fig10":
@@ -58,6 +122,7 @@ def _gap(args):
     from .distributed import executor
     from .gapreport import format_diagnosis, plot_diagnosis
 
+    _folder_for_output(args.plot, "--plot")
     beam = read_beam(args.beam)
     measured = _read_measured(args.measured, args)
     with executor(args.scheduler, args.workers) as ex:
@@ -113,14 +178,13 @@ def _stream_files(stream):
 
 def _track(args):
     from functools import partial
-    from pathlib import Path
 
     from tqdm import tqdm
 
     from models.io import read_modal
 
     from .distributed import executor
-    from .tracker import read_journal, track_files
+    from .tracker import track_files
 
     streams = [_stream_files(s) for s in args.stream]
     names = [Path(s).stem if Path(s).is_file() else Path(s).name for s in args.stream]
@@ -133,12 +197,18 @@ def _track(args):
                "noise_freq": args.noise_freq, "noise_shape": args.noise_shape,
                "read": partial(read_modal, band=args.band, n_modes=args.modes)}
     several = len(streams) > 1
+    held = []  # skip messages, held until an epoch succeeds (none may: then one line)
 
     def show(rec, path, name=None):
         if name is not None:
             rec = {"structure": name, **rec}
         if "error" in rec:
-            print(f"tvsid track: skipped: {rec['error']}", file=sys.stderr)
+            what = "skipped" if rec.get("status") != "failed" else "epoch failed"
+            held.append(f"tvsid track: {what}: {rec['file']}: {rec['error']}")
+        else:
+            for line in held:
+                print(line, file=sys.stderr)
+            held.clear()
         if args.json:
             print(json.dumps(rec), flush=True)
         elif "error" not in rec:
@@ -147,39 +217,48 @@ def _track(args):
                        f"J={rec['J']:.4f} C={rec['evaluations']} "
                        f"{'searched' if rec['searched'] else 'kept'}", file=sys.stdout)
 
-    done = [len(read_journal(j)[0]) if args.resume else 0 for j in journals]
-    for files, j, n in zip(streams, journals, done, strict=True):
-        if n:
-            print(f"tvsid track: {j}: resuming after epoch {n} of {len(files)}",
-                  file=sys.stderr)
+    def flush():
+        for line in held:
+            print(line, file=sys.stderr)
+        held.clear()
+
     with executor(args.scheduler, args.workers) as ex:
         if not several:  # one structure: epochs in order, children through the executor
-            bar = tqdm(total=len(streams[0]), initial=done[0], desc="tvsid track",
-                       unit="epoch", file=sys.stderr, disable=None)
+            bar = tqdm(total=len(streams[0]), desc="tvsid track", unit="epoch",
+                       file=sys.stderr, disable=None)
 
             def one(rec, path):
                 show(rec, path)
                 bar.update(1)
 
-            track_files(streams[0], journal=journals[0], executor=ex, on_epoch=one,
-                        **options)
-            bar.close()
+            def resumed(done, total):
+                bar.update(done)
+                print(f"tvsid track: {journals[0]}: resuming after epoch {done} of {total}",
+                      file=sys.stderr)
+
+            try:
+                track_files(streams[0], journal=journals[0], executor=ex, on_epoch=one,
+                            on_resume=resumed, streams=args.stream, **options)
+            finally:
+                bar.close()
+            flush()
             return 0
         # several structures: each is one task (concurrent on a cluster)
         bar = tqdm(total=len(streams), desc="tvsid track", unit="structure",
                    file=sys.stderr, disable=None)
         if ex is None:
-            runs = (track_files(f, journal=j, **options) for f, j in zip(streams, journals,
-                                                                          strict=True))
+            runs = (track_files(f, journal=j, streams=[s], **options)
+                    for f, j, s in zip(streams, journals, args.stream, strict=True))
         else:
-            futures = [ex.submit(track_files, f, journal=str(j), **options)
-                       for f, j in zip(streams, journals, strict=True)]
+            futures = [ex.submit(track_files, f, journal=str(j), streams=[s], **options)
+                       for f, j, s in zip(streams, journals, args.stream, strict=True)]
             runs = (f.result() for f in futures)
         for name, records in zip(names, runs, strict=True):
             for rec in records:
                 show(rec, rec["file"], name)
             bar.update(1)
         bar.close()
+        flush()
     return 0
 
 
@@ -191,31 +270,32 @@ def _read_measured(path, args):
 
 
 def _modes(args):
-    from pathlib import Path
-
     from models.ema import extract
     from models.frf import read_frf
     from models.io import write_modal
 
     from .modesreport import format_extraction, plot_extraction
 
+    _file_for_output(args.out, "--out", (".uff", ".unv", ".json"))
+    _folder_for_output(args.plot, "--plot")
     e = extract(read_frf(args.frf, direction=args.direction), args.band, args.modes)
+    if args.plot:  # the pictures first: a failure there leaves no --out file behind
+        plot_extraction(e, args.plot)
+        print(f"tvsid modes: plots written to {Path(args.plot)}", file=sys.stderr)
     if args.out:
         write_modal(e.modal, args.out)
         print(f"tvsid modes: {e.modal.n_modes} modes written to {args.out}", file=sys.stderr)
-    if args.plot:
-        plot_extraction(e, args.plot)
-        print(f"tvsid modes: plots written to {Path(args.plot)}", file=sys.stderr)
     print(json.dumps(e.to_dict(), indent=1) if args.json else format_extraction(e))
     return 0
 
 
 def _frf_args(parser):
     """How modes are extracted when the measurement is a UFF file of FRFs (dataset 58)."""
-    parser.add_argument("--band", type=float, nargs=2, metavar=("LO", "HI"), default=None,
+    parser.add_argument("--band", type=_nonnegative, nargs=2, metavar=("LO", "HI"),
+                        default=None,
                         help="FRFs: frequency band (Hz) the modes are sought in "
                              "(default: all of it)")
-    parser.add_argument("--modes", type=int, default=None,
+    parser.add_argument("--modes", type=_count, default=None,
                         help="FRFs: how many modes to keep (default: every stable one)")
 
 
@@ -275,21 +355,21 @@ def _dask_args(parser):
     """Where the work runs: in-process (default) or on Dask."""
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
                         help="run on an existing Dask scheduler (e.g. tcp://host:8786)")
-    parser.add_argument("--workers", type=int, default=None, metavar="N",
+    parser.add_argument("--workers", type=_count, default=None, metavar="N",
                         help="run on a local Dask cluster of N worker processes, started "
                              "and shut down by this command")
 
 
 def _noise_args(parser):
     """The stated measurement noise, which the gap diagnosis measures gaps against."""
-    parser.add_argument("--noise-freq", type=float, default=0.005,
+    parser.add_argument("--noise-freq", type=_nonnegative, default=0.005,
                         help="relative frequency noise of the measurement (default 0.005)")
-    parser.add_argument("--noise-shape", type=float, default=0.05,
+    parser.add_argument("--noise-shape", type=_positive, default=0.05,
                         help="relative mode-shape noise (default 0.05)")
 
 
 def build_parser():
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="tvsid",
         description="Identify time-varying structural dynamic systems: model form by "
                     "best-first search over frames, then parameters by equation error.")
@@ -305,7 +385,7 @@ def build_parser():
                        help="; ".join(f"{k}: {v}" for k, v in PAPER.items()))
     paper.add_argument("--json", action="store_true", help="print JSON on stdout")
     paper.set_defaults(run=_paper)
-    paper.add_argument("--trials", type=int, default=None,
+    paper.add_argument("--trials", type=_count, default=None,
                        help="trials per structure (search: 100, fig10: 10)")
     paper.add_argument("--plot", default=None,
                        help="folder for fig10's bar chart (default ./tvsid-paper)")
@@ -313,7 +393,7 @@ def build_parser():
     g.add_argument("--beam", required=True, help="nominal beam spec (TOML, SI units)")
     g.add_argument("--measured", required=True, help=MEASURED)
     _frf_args(g)
-    g.add_argument("--holdout", type=int, default=None,
+    g.add_argument("--holdout", type=_count, default=None,
                    help="held-out modes, the highest (default: a third)")
     _noise_args(g)
     g.add_argument("--plot", default=None, help="folder for the pictures")
@@ -321,7 +401,7 @@ def build_parser():
     _dask_args(g)
     g.set_defaults(run=_gap)
     gb = sub.add_parser("gap-bench", help="the blind withheld-effect suite of the diagnosis")
-    gb.add_argument("--cases", type=int, default=None,
+    gb.add_argument("--cases", type=_count, default=None,
                     help="a seeded subset of this many cases (default: all)")
     gb.add_argument("--seed", type=int, default=0, help="seed of the noise and the subset")
     gb.add_argument("--json", action="store_true", help="print JSON on stdout")
@@ -339,7 +419,7 @@ def build_parser():
                             "tvsid-track.jsonl; with several streams, NAME-STREAM.jsonl)")
     track.add_argument("--resume", action="store_true",
                        help="continue after the journal's last complete record")
-    track.add_argument("--threshold", type=float, default=None,
+    track.add_argument("--threshold", type=_nonnegative, default=None,
                        help="J at or below which the current model is kept (default 0.2)")
     _noise_args(track)
     _frf_args(track)
@@ -354,7 +434,7 @@ def build_parser():
     _frf_args(ident)
     ident.add_argument("--strategy", default="best-first",
                        choices=["best-first", "hill-climb", "exhaustive"])
-    ident.add_argument("--threshold", type=float, default=None,
+    ident.add_argument("--threshold", type=_nonnegative, default=None,
                        help="J at or below which a model is taken as exact (default 0.2)")
     _noise_args(ident)
     ident.add_argument("--json", action="store_true", help="print JSON on stdout")
@@ -377,7 +457,7 @@ def build_parser():
     bench.add_argument("--only", nargs="+", default=None,
                        choices=["frames", "models", "search", "paramid", "gap", "distributed"],
                        help="run only these parts (default: all)")
-    bench.add_argument("--workers", type=int, default=2,
+    bench.add_argument("--workers", type=_count, default=2,
                        help="workers of the local Dask cluster of the distributed part "
                             "(default 2)")
     bench.add_argument("--json", action="store_true", help="print JSON on stdout")
@@ -387,7 +467,10 @@ def build_parser():
 
 def main(argv=None):
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as stop:  # --help, or bad arguments (one line already printed)
+        return stop.code
     if getattr(args, "threshold", 0) is None:
         from .identify import DEFAULT_THRESHOLD
 
@@ -395,11 +478,24 @@ def main(argv=None):
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         stream=sys.stderr, format="%(levelname)s %(name)s: %(message)s")
     try:
+        _band(args)
         return args.run(args)
-    except (UsageError, FrameError, OSError, ValueError) as exc:
-        # ModalDataError and KnowledgeBaseError are ValueErrors: bad input, one line
+    except _input_errors() as exc:  # bad input, never a programming error: one line
         print(f"tvsid {args.command}: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"tvsid {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+def _input_errors():
+    """The project's own error types of bad input (a programming error stays visible)."""
+    from frames import FrameError
+    from gap.diagnose import DiagnosisError
+    from models.modal import ModalDataError
+    from paramid import ParamIdError
+
+    return (UsageError, FrameError, ModalDataError, ParamIdError, DiagnosisError)
 
 
 if __name__ == "__main__":

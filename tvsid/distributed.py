@@ -17,6 +17,8 @@ from __future__ import annotations
 import logging
 from contextlib import contextmanager
 
+from .errors import UsageError
+
 __all__ = ["executor"]
 
 log = logging.getLogger(__name__)
@@ -26,22 +28,22 @@ log = logging.getLogger(__name__)
 def executor(scheduler=None, workers=None):
     """A ``concurrent.futures`` executor on Dask, or None (serial, in-process)."""
     if scheduler is not None and workers is not None:
-        raise ValueError("give --scheduler or --workers, not both")
+        raise UsageError("give --scheduler or --workers, not both")
     if scheduler is None and workers is None:
         yield None
         return
     if workers is not None and workers < 1:
-        raise ValueError(f"--workers must be at least 1, got {workers}")
+        raise UsageError(f"--workers must be at least 1, got {workers}")
     try:
         from dask.distributed import Client, LocalCluster
     except ImportError:
-        raise ValueError('Dask is not installed: pip install "tvsid[dask]" (dask.distributed)'
+        raise UsageError('Dask is not installed: pip install "tvsid[dask]" (dask.distributed)'
                          ) from None
     if scheduler is not None:
         try:
             client = Client(scheduler, timeout="10s")
         except OSError as exc:
-            raise ValueError(f"cannot reach the Dask scheduler at {scheduler} ({exc})"
+            raise UsageError(f"cannot reach the Dask scheduler at {scheduler} ({exc})"
                              ) from None
         cluster = None
     else:

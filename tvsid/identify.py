@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from frames import KnowledgeBase, SlotMissing
+from frames import KnowledgeBase, KnowledgeBaseError, SlotMissing
 from models.modal import ModalDataError
 from models.space import beam_space
 from search.net import discrimination_net
@@ -32,7 +32,7 @@ def load_space(space):
         return beam_space()
     path = Path(space)
     if path.suffix not in (".json", ".toml"):
-        raise ValueError(f"unknown model space {space!r}: expected 'beam' or a knowledge-base "
+        raise KnowledgeBaseError(f"unknown model space {space!r}: expected 'beam' or a knowledge-base "
                          f"file (.json, .toml)")
     return KnowledgeBase.from_file(path)
 
@@ -40,7 +40,7 @@ def load_space(space):
 def root_of(kb):
     roots = [f for f in kb if not f.parents]
     if len(roots) != 1:
-        raise ValueError(f"a model space needs exactly one root frame, found "
+        raise KnowledgeBaseError(f"a model space needs exactly one root frame, found "
                          f"{[f.name for f in roots]}")
     return roots[0]
 
@@ -141,7 +141,7 @@ def identify_model(measured, space="beam", *, strategy="best-first",
     try:
         parameters = [tuple(p) for p in root.get("net_parameters")]
     except SlotMissing:
-        raise ValueError(f"model space root {root.name!r} has no 'net_parameters' slot (the "
+        raise KnowledgeBaseError(f"model space root {root.name!r} has no 'net_parameters' slot (the "
                          f"distinguishing parameters v_j in search order)") from None
     net = discrimination_net(kb, parameters, root=root.name)
     J = EstimatedObjective(kb, measured, modal_objective(measured, kind=kind))

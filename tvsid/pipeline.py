@@ -16,7 +16,7 @@ import numpy as np
 
 from gap import diagnose
 from models.beam import assemble
-from paramid import EquationError, ef, guyan
+from paramid import EquationError, ParamIdError, ef, guyan
 
 from .identify import DEFAULT_THRESHOLD, identify_model
 
@@ -95,7 +95,7 @@ def apriori_beam(frame, added_mass=None):
 
 def _paramid(measured, beam, identifier):
     if measured.shapes is None or measured.positions is None:
-        raise ValueError(f"{measured.source}: parameter identification needs mode shapes at "
+        raise ParamIdError(f"{measured.source}: parameter identification needs mode shapes at "
                          f"known positions")
     fe, dofs = common_fe(beam, measured.positions)
     basis = physical_basis(fe, beam)

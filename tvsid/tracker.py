@@ -1,13 +1,22 @@
 """Following a structure through time: keep the current model while it fits, search again
 when it does not, identify the parameters each epoch, and journal every epoch.
 
-The journal is JSON Lines, one complete record per line, appended and flushed (and
-fsync'ed) epoch by epoch, so a killed run loses nothing; ``resume=True`` continues after
-the last complete record, and a torn last line (a kill mid-write) is cut off and redone.
+The journal is the user's record of a structure's history and is treated like a database
+file.  It is JSON Lines: a header record that identifies the run (stream folders, the
+measurement files with size and SHA-256, the model space, strategy and options), then one
+complete record per epoch, appended, flushed and fsync'ed, so a killed run loses nothing.
+A tracker holds an exclusive lock (fcntl) on its journal while it runs; a second one is
+refused.  ``resume=True`` continues after the last complete record, and only a journal
+whose header is this run's: a file that is not a tvsid journal, or one of another stream
+or other options, is refused and never modified.  A torn last line (a kill mid-write) is
+cut off and redone; a corrupt, duplicated or out-of-order record anywhere else is an error
+that names its line.
 """
 
 from __future__ import annotations
 
+import fcntl
+import hashlib
 import json
 import logging
 import os
@@ -16,30 +25,199 @@ from pathlib import Path
 
 from search.objectives import modal_objective
 
+from .errors import JournalError
 from .identify import DEFAULT_THRESHOLD, describe, fit_sensors, load_space, root_of
 from .pipeline import apriori_beam, identify, parameter_only
 
-__all__ = ["Tracker", "read_journal", "track_files"]
+__all__ = ["Journal", "Tracker", "file_identity", "read_journal", "track_files"]
 
 log = logging.getLogger(__name__)
 
+FORMAT = 1  # the journal format: the header's "tvsid_journal"
+
+
+def file_identity(path):
+    """{"name", "size", "sha256"} of a measurement file, as the journal records it."""
+    path = Path(path)
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return {"name": path.name, "size": path.stat().st_size, "sha256": digest.hexdigest()}
+
+
+def _identity(header):
+    """What must be equal for a journal to be continued by this run (files aside)."""
+    return {k: v for k, v in header.items() if k not in ("created", "files")}
+
+
+def _lines(path):
+    """(line number, bytes) of the file, and the byte length of its complete lines."""
+    raw = Path(path).read_bytes()
+    out, good = [], 0
+    for n, line in enumerate(raw.splitlines(keepends=True), 1):
+        out.append((n, line))
+        if line.endswith(b"\n"):
+            good += len(line)
+    return out, good, len(raw)
+
+
+def _parse_journal(path):
+    """(header, epoch records, byte length of the complete part) of a tvsid journal;
+    JournalError naming the line for anything else.  A last line without its newline
+    (torn by a kill mid-write) is left out of the complete part."""
+    lines, good, size = _lines(path)
+    if not lines:
+        raise JournalError(f"{path}: empty file, not a tvsid journal (it is left as it is)")
+    records = []
+    for n, line in lines:
+        torn = not line.endswith(b"\n")
+        try:
+            rec = json.loads(line)
+        except (ValueError, RecursionError):
+            if torn and n > 1:
+                break  # a kill mid-write: this epoch is redone
+            rec = None
+        if n == 1:
+            if not (isinstance(rec, dict) and rec.get("tvsid_journal") == FORMAT):
+                raise JournalError(f"{path}: line 1 is not the header of a tvsid journal, so "
+                                   f"this is not a tvsid journal (it is left as it is)")
+            header = rec
+            continue
+        if torn:  # complete JSON but no newline: still torn, redone
+            break
+        if not isinstance(rec, dict):
+            raise JournalError(f"{path}: line {n}: not a journal record (a JSON object), got "
+                               f"{line[:60]!r}")
+        epoch = rec.get("epoch")
+        want = len(records) + 1
+        if isinstance(epoch, bool) or not isinstance(epoch, int) or epoch != want:
+            what = ("a record of epoch " + str(epoch) + " again (duplicated)"
+                    if isinstance(epoch, int) and not isinstance(epoch, bool) and epoch < want
+                    else f"epoch {epoch!r} where epoch {want} belongs")
+            raise JournalError(f"{path}: line {n}: {what}; the journal is not in order")
+        _check_record(rec, path, n)
+        records.append(rec)
+    return header, records, good
+
+
+def _check_record(rec, path, n):
+    """The fields a resumed tracker reads back: model (or an error) and added mass."""
+    if "error" in rec:
+        return
+    if not isinstance(rec.get("model"), str):
+        raise JournalError(f"{path}: line {n}: epoch {rec.get('epoch')} has no model (a name) "
+                           f"and no error")
+    added = rec.get("added_mass")
+    if added is None:
+        return
+    ok = isinstance(added, dict) and all(
+        not isinstance(added.get(k), bool) and isinstance(added.get(k), int | float)
+        for k in ("mass",)) and (added.get("position") is None or (
+            not isinstance(added["position"], bool)
+            and isinstance(added["position"], int | float)))
+    if not ok:
+        raise JournalError(f"{path}: line {n}: epoch {rec['epoch']}: added_mass must be "
+                           f'{{"mass": kg, "position": m or null}}, got {json.dumps(added)}')
+
 
 def read_journal(path):
-    """(complete records, byte length of the complete part) of a JSON Lines journal."""
+    """(epoch records, byte length of the complete part) of a tvsid journal; ([], 0) when
+    there is no file.  Raises JournalError for a file that is not one, naming the line."""
     path = Path(path)
     if not path.exists():
         return [], 0
-    raw = path.read_bytes()
-    records, good = [], 0
-    for line in raw.splitlines(keepends=True):
-        if not line.endswith(b"\n"):
-            break  # torn: written without its newline
-        try:
-            records.append(json.loads(line))
-        except ValueError:
-            break  # torn or corrupt: everything from here is redone
-        good += len(line)
+    _, records, good = _parse_journal(path)
     return records, good
+
+
+class Journal:
+    """An open, locked journal of one run (see the module docstring).
+
+    ``header`` identifies the run; with ``resume`` an existing journal must carry the same
+    identity, and the files it journaled must still be the first of ``header["files"]``
+    (more may have arrived since).  Without ``resume`` an existing file is refused.
+    """
+
+    def __init__(self, path, header, *, resume=False):
+        self.path = Path(path)
+        self.records = []
+        if self.path.exists() and not resume:
+            raise JournalError(f"{self.path}: exists; --resume continues it (if it is this "
+                               f"run's journal), or give another --journal to start anew")
+        if not self.path.parent.is_dir():
+            raise JournalError(f"{self.path}: the folder {self.path.parent} does not exist")
+        existed = self.path.exists()
+        if existed:
+            self._validate(header)  # before anything is opened for writing
+        try:
+            self._fh = open(self.path, "ab")
+        except OSError as exc:
+            raise JournalError(f"{self.path}: cannot write ({exc.strerror})") from None
+        try:
+            fcntl.flock(self._fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            self._fh.close()
+            raise JournalError(f"{self.path}: locked by another tracker running now; one "
+                               f"journal takes one tracker at a time") from None
+        try:
+            if existed:  # again under the lock: the file is what was checked
+                self.records, good = self._validate(header)
+                if good < self.path.stat().st_size:
+                    log.warning("%s: torn last record cut off; that epoch is redone",
+                                self.path)
+                    os.truncate(self.path, good)
+            else:
+                self._append(header | {"created": time.strftime("%Y-%m-%dT%H:%M:%S%z")})
+        except BaseException:
+            self.close()
+            if not existed:
+                self.path.unlink(missing_ok=True)
+            raise
+        self.created = not existed
+
+    def _validate(self, header):
+        theirs, records, good = _parse_journal(self.path)
+        if _identity(theirs) != _identity(header):
+            diff = sorted(k for k in set(_identity(theirs)) | set(_identity(header))
+                          if theirs.get(k) != header.get(k))
+            raise JournalError(f"{self.path}: the journal of another run (its {', '.join(diff)} "
+                               f"differ from this run's); it is left as it is")
+        files = header.get("files")
+        if files is not None:
+            for n, rec in enumerate(records, 1):
+                if n > len(files):
+                    raise JournalError(f"{self.path}: resuming after epoch {len(records)} of "
+                                       f"{len(files)}: the journal holds more epochs than "
+                                       f"the stream has files")
+                if rec.get("source") != files[n - 1]:
+                    raise JournalError(f"{self.path}: epoch {n} was {rec.get('file')!r} with "
+                                       f"other contents than the stream's file "
+                                       f"{files[n - 1]['name']!r} now; the stream changed")
+        return records, good
+
+    @property
+    def done(self):
+        return len(self.records)
+
+    def append(self, record):
+        self._append(record)
+        self.records.append(record)
+
+    def _append(self, record):
+        self._fh.write((json.dumps(record, default=_plain) + "\n").encode("utf-8"))
+        self._fh.flush()
+        os.fsync(self._fh.fileno())
+
+    def close(self):
+        if not self._fh.closed:
+            self._fh.close()  # releases the lock
+
+    def discard(self):
+        """Close and remove a journal this run created (nothing was tracked)."""
+        self.close()
+        if self.created:
+            self.path.unlink(missing_ok=True)
 
 
 class Tracker:
@@ -51,37 +229,58 @@ class Tracker:
         The model space ("beam" or a knowledge-base file).
     threshold : float
         J at or below which the current model is kept (and a searched model is exact).
-    journal : path or None
-        JSON Lines file the epochs are written to.
+    journal : path, Journal or None
+        Where the epochs are written: a :class:`Journal`, or a path (opened as one with
+        this tracker's options as the run's identity).
     resume : bool
-        Continue an existing journal instead of starting it anew.
+        Continue an existing journal (of this run) instead of starting one.
+    run : dict, optional
+        What else identifies the run in the journal's header (``streams``, ``files``).
     executor : concurrent.futures.Executor, optional
         Where a search's children and a diagnosis's candidates are evaluated.
+
+    A tracker with a journal holds its lock until :meth:`close` (or the end of a
+    ``with`` block).
     """
 
     def __init__(self, space="beam", *, threshold=DEFAULT_THRESHOLD, strategy="best-first",
                  journal=None, resume=False, noise_freq=0.005, noise_shape=0.05,
-                 executor=None):
+                 run=None, executor=None):
         self.space, self.threshold, self.strategy = space, threshold, strategy
         self.executor = executor
         self.noise = {"noise_freq": noise_freq, "noise_shape": noise_shape}
         self.kb = load_space(space)
         self.current = None  # a frame: the identified model with its estimates
         self.records = []
-        self.journal = None if journal is None else Path(journal)
+        if journal is not None and not isinstance(journal, Journal):
+            journal = Journal(journal, self.header(**(run or {})), resume=resume)
+        self.journal = journal
+        if journal is not None:
+            self.records = list(journal.records)
+            good = [r for r in self.records if "error" not in r]
+            if good:  # the last epoch that identified a model (skips and failures aside)
+                last = good[-1]
+                if last["model"] not in self.kb:
+                    journal.close()
+                    raise JournalError(f"{journal.path}: epoch {last['epoch']}'s model "
+                                       f"{last['model']!r} is not in the model space "
+                                       f"{space!r}")
+                self._adopt(last["model"], last.get("added_mass"))
+
+    def header(self, **run):
+        """The journal header of this tracker's run (``run``: streams, files, ...)."""
+        return {"tvsid_journal": FORMAT, **run, "space": str(self.space),
+                "strategy": self.strategy, "threshold": self.threshold, **self.noise}
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def close(self):
         if self.journal is not None:
-            if resume:
-                self.records, good = read_journal(self.journal)
-                if self.journal.exists() and good < self.journal.stat().st_size:
-                    log.warning("%s: torn last record cut off; that epoch is redone",
-                                self.journal)
-                    with open(self.journal, "r+b") as fh:
-                        fh.truncate(good)
-                if self.records:
-                    last = self.records[-1]
-                    self._adopt(last["model"], last.get("added_mass"))
-            elif self.journal.exists():
-                self.journal.unlink()
+            self.journal.close()
 
     @property
     def done(self):
@@ -101,18 +300,23 @@ class Tracker:
                 slots["mass_position_fraction"] = added["position"] / base.get("length")
         self.current = self.kb.create("current", [base], slots=slots)
 
-    def step(self, measured, *, time_s=None, file=None, truth=None):
-        """One epoch: returns (and journals) its record."""
+    def step(self, measured, *, time_s=None, file=None, truth=None, source=None):
+        """One epoch: returns (and journals) its record.
+
+        The current model is judged with this epoch's estimate of its added mass (the
+        heuristics read off this measurement), and a kept epoch's J, model and parameter
+        identification all come from that one estimate."""
         t0 = time.perf_counter()
         kept = False
         j_current = None
         if self.current is not None:
             fit_sensors(root_of(self.kb), measured)  # responses where this epoch measured
+            base = self.current.parents[0]
+            boundary, added = describe(base, measured)
+            self._adopt(base.name, added)  # the current model at this epoch's estimate
             j_current = modal_objective(measured)(self.current)
             kept = j_current <= self.threshold
         if kept:
-            base = self.current.parents[0]
-            boundary, added = describe(base, measured)
             beam = apriori_beam(self.current, added)
             params = parameter_only(measured, beam, truth=truth)
             out = {"model": base.name, "boundary": boundary, "added_mass": added,
@@ -137,28 +341,26 @@ class Tracker:
         record = {"epoch": len(self.records) + 1, "time": time_s, "file": file, **out,
                   "parameters": {k: float(v) for k, v in params["parameters"].items()},
                   "EF": params.get("EF"), "seconds": time.perf_counter() - t0}
+        if source is not None:
+            record["source"] = source
         if truth is not None:
             record["truth"] = getattr(truth, "label", None)
-        self._write(record)
-        self.records.append(record)
-        return record
+        return self._record(record)
 
-    def skip(self, file, reason):
-        """Record a measurement that could not be read (the run goes on)."""
+    def skip(self, file, reason, *, status="unreadable", source=None):
+        """Record a measurement that could not be read, or whose epoch failed (``status``
+        "failed"); the run goes on, and the current model stays."""
         record = {"epoch": len(self.records) + 1, "file": file, "error": reason,
-                  "model": None, "searched": False}
-        self._write(record)
+                  "status": status, "model": None, "searched": False}
+        if source is not None:
+            record["source"] = source
+        return self._record(record)
+
+    def _record(self, record):
+        if self.journal is not None:
+            self.journal.append(record)
         self.records.append(record)
         return record
-
-    def _write(self, record):
-        if self.journal is None:
-            return
-        line = json.dumps(record, default=_plain) + "\n"
-        with open(self.journal, "a", encoding="utf-8") as fh:
-            fh.write(line)
-            fh.flush()
-            os.fsync(fh.fileno())
 
 
 def _plain(x):
@@ -169,26 +371,50 @@ def _plain(x):
 
 
 def track_files(files, *, read, journal=None, resume=False, executor=None, on_epoch=None,
-                **options):
+                on_resume=None, streams=None, **options):
     """Track one structure through its measurement ``files`` (in order); its records.
 
-    ``read(path)`` gives the ModalData of a file (an unreadable one is recorded as skipped
-    and the run goes on); ``options`` go to :class:`Tracker`.  A module-level function, so
-    a whole structure can be one task on a Dask worker (the journal is then written where
-    the worker runs).  ``on_epoch(record, path)`` is called after each epoch.
+    ``read(path)`` gives the ModalData of a file.  An unreadable file is recorded as
+    skipped, and a measurement whose epoch fails (an error in identification) as a failed
+    epoch with its reason; the run goes on.  When no file could be read at all, a
+    ``UsageError`` says so (and a journal this run created is removed).  ``options`` go to :class:`Tracker`; ``streams`` (the folders given) go into
+    the journal's header with every file's size and hash.  A module-level function, so a
+    whole structure can be one task on a Dask worker (the journal is then written where
+    the worker runs).  ``on_epoch(record, path)`` is called after each epoch, and
+    ``on_resume(done, total)`` once when a journal is continued after ``done`` epochs.
     """
     from models.modal import ModalDataError
 
-    tracker = Tracker(journal=journal, resume=resume, executor=executor, **options)
-    out = []
-    for path in list(files)[tracker.done:]:
-        try:
-            measured = read(path)
-        except (ModalDataError, OSError) as exc:
-            rec = tracker.skip(str(path), str(exc))
-        else:
-            rec = tracker.step(measured, file=str(path))
-        out.append(rec)
-        if on_epoch is not None:
-            on_epoch(rec, path)
+    from .errors import UsageError
+
+    files = [Path(f) for f in files]
+    identities = [file_identity(f) for f in files]
+    run = {"streams": [str(Path(s).resolve()) for s in streams or []], "files": identities}
+    tracker = Tracker(executor=executor, journal=journal, resume=resume, run=run, **options)
+    out, reasons = [], []
+    if tracker.done and on_resume is not None:
+        on_resume(tracker.done, len(files))
+    with tracker:
+        for path, source in list(zip(files, identities, strict=True))[tracker.done:]:
+            try:
+                measured = read(path)
+            except (ModalDataError, OSError) as exc:
+                rec = tracker.skip(str(path), str(exc), source=source)
+                reasons.append(str(exc))
+            else:
+                try:
+                    rec = tracker.step(measured, file=str(path), source=source)
+                except Exception as exc:  # noqa: BLE001 - one epoch's failure, journaled
+                    log.error("%s: epoch failed: %s: %s", path, type(exc).__name__, exc)
+                    rec = tracker.skip(str(path), f"{type(exc).__name__}: {exc}",
+                                       status="failed", source=source)
+            out.append(rec)
+            if on_epoch is not None:
+                on_epoch(rec, path)
+        if out and all("error" in r for r in tracker.records):
+            if tracker.journal is not None:
+                tracker.journal.discard()
+            where = ", ".join(map(str, streams)) if streams else files[0].parent
+            raise UsageError(f"{where}: no file of the stream could be read ({len(out)} "
+                             f"tried; {files[0].name}: {reasons[0] if reasons else out[0]['error']})")
     return out

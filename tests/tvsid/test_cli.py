@@ -161,7 +161,7 @@ def test_track_json_lines_and_skips_bad_files(stream, tmp_path):
     keys = {"epoch", "file", "model", "boundary", "added_mass", "J", "evaluations", "searched"}
     assert all(keys <= set(r) for r in good)
     assert [r["model"] for r in good] == ["cantilever"] * 2 + ["cantilever_tip_mass"] * 2
-    assert journal.read_text().count("\n") == 5
+    assert journal.read_text().count("\n") == 6  # the header and five epochs
 
 
 def test_track_resume_continues(stream, tmp_path):
@@ -170,10 +170,10 @@ def test_track_resume_continues(stream, tmp_path):
             str(journal), "--json"]
     subprocess.run(args, capture_output=True, text=True, check=True)
     lines = journal.read_text().splitlines(keepends=True)
-    journal.write_text("".join(lines[:2]) + lines[2][:30])  # a kill during epoch 3
+    journal.write_text("".join(lines[:3]) + lines[3][:30])  # header, 2 epochs, a kill in 3
     run = subprocess.run(args + ["--resume"], capture_output=True, text=True)
     assert run.returncode == 0 and "resuming after epoch 2" in run.stderr
-    epochs = [json.loads(x)["epoch"] for x in journal.read_text().splitlines()]
+    epochs = [json.loads(x)["epoch"] for x in journal.read_text().splitlines()[1:]]
     assert epochs == [1, 2, 3, 4, 5]
 
 
@@ -191,6 +191,4 @@ def test_bench_report_table_and_json(capsys):
         assert r["value"] > 0 and r["baseline_value"] > 0
         assert r["ratio"] == pytest.approx(r["value"] / r["baseline_value"])
     assert set(report["seconds"]) == {"models"}
-    with pytest.raises(SystemExit) as stop:
-        main(["bench", "--only", "nothing"])
-    assert stop.value.code == 2
+    assert main(["bench", "--only", "nothing"]) == 2  # argparse's refusal, returned

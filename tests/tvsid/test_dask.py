@@ -112,5 +112,7 @@ def test_track_several_structures_on_a_local_cluster(tmp_path):
     assert [(r["structure"], r["model"]) for r in serial] == [
         ("bridge", "cantilever"), ("bridge", "cantilever_tip_mass"),
         ("mast", "supported"), ("mast", "supported")]
-    assert (tmp_path / "j-bridge.jsonl").read_text().count("\n") == 2
+    assert (tmp_path / "j-bridge.jsonl").read_text().count("\n") == 3  # header, 2 epochs
+    for name in ("bridge", "mast"):  # a journal is never started over: new ones
+        (tmp_path / f"j-{name}.jsonl").unlink()
     assert run("--workers", "2") == serial

@@ -62,9 +62,9 @@ def test_parameter_id_corrects_a_wrong_added_mass():
 
 def test_tracker_keeps_searches_and_journals(tmp_path):
     journal = tmp_path / "track.jsonl"
-    tracker = Tracker(journal=journal)
     epochs = scenario_measurements(seed=3)[:4]  # cantilever twice, tip mass twice
-    records = [tracker.step(m, time_s=t, truth=truth) for t, _, truth, _, m in epochs]
+    with Tracker(journal=journal) as tracker:
+        records = [tracker.step(m, time_s=t, truth=truth) for t, _, truth, _, m in epochs]
     assert [r["model"] for r in records] == ["cantilever"] * 2 + ["cantilever_tip_mass"] * 2
     assert [r["searched"] for r in records] == [True, False, True, False]
     assert records[1]["evaluations"] == 1  # kept: only the current model evaluated
@@ -76,9 +76,9 @@ def test_tracker_keeps_searches_and_journals(tmp_path):
 def test_resume_after_a_torn_write(tmp_path):
     journal = tmp_path / "track.jsonl"
     epochs = scenario_measurements(seed=3)[:4]
-    tracker = Tracker(journal=journal)
-    for t, _, _, _, m in epochs[:3]:
-        tracker.step(m, time_s=t)
+    with Tracker(journal=journal) as tracker:
+        for t, _, _, _, m in epochs[:3]:
+            tracker.step(m, time_s=t)
     text = journal.read_text()
     journal.write_text(text[: len(text) - 40])  # killed in the middle of record 3
     resumed = Tracker(journal=journal, resume=True)
@@ -88,7 +88,8 @@ def test_resume_after_a_torn_write(tmp_path):
         resumed.step(m, time_s=t)
     records, _ = read_journal(journal)
     assert [r["epoch"] for r in records] == [1, 2, 3, 4]  # none lost, none repeated
-    assert journal.read_text().count("\n") == 4
+    resumed.close()
+    assert journal.read_text().count("\n") == 5  # the header and four epochs
     assert all(json.loads(line) for line in journal.read_text().splitlines())
 
 
