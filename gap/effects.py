@@ -178,6 +178,13 @@ def _from_unit(effect, bounds, u):
     return out
 
 
+# what the optimizers are told of a response that cannot be computed (or a gap with no
+# pairable mode): far worse than any real gap, but finite.  Brent's parabolic step
+# subtracts function values, and an infinite one made NaN (scipy's RuntimeWarning, which
+# reached users); reported back as inf
+UNREACHABLE = 1e100
+
+
 def fit_effect(effect, beam, gap, *, n_modes, positions, n_elements=30, scan=13):
     """Fit ``effect`` on ``beam`` to minimise ``gap(ModalData)`` within its bounds.
 
@@ -198,9 +205,10 @@ def fit_effect(effect, beam, gap, *, n_modes, positions, n_elements=30, scan=13)
             try:
                 md = response_of(effect.apply(beam, values), n_modes, positions,
                                  theory=effect.theory, n_elements=n_elements)
-                cache[key] = float(gap(md))
+                value = float(gap(md))
             except (ValueError, RuntimeError, np.linalg.LinAlgError):
-                cache[key] = math.inf
+                value = math.inf
+            cache[key] = value if value < UNREACHABLE else UNREACHABLE
         return cache[key]
 
     k = len(bounds)
@@ -229,4 +237,5 @@ def fit_effect(effect, beam, gap, *, n_modes, positions, n_elements=30, scan=13)
             polished.append((res.fun, res.x))
         best, u = min(polished, key=lambda c: c[0])
         values = _from_unit(effect, bounds, u)
-    return FitResult(effect, list(values), float(best), effect.apply(beam, values))
+    best = math.inf if best >= UNREACHABLE else float(best)
+    return FitResult(effect, list(values), best, effect.apply(beam, values))

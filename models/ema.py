@@ -55,10 +55,11 @@ class Extraction:
     reconstructed: np.ndarray  # FRFs rebuilt from the modes (accelerance)
     frfs: object
     band: tuple
+    axis: dict | None = None  # how the frequency axis was snapped to its grid, or None
 
     def to_dict(self):
         m = self.modal
-        return {"band_hz": list(self.band),
+        return {"band_hz": list(self.band), "axis_snapped": self.axis,
                 "frequencies_hz": m.frequencies_hz.tolist(),
                 "uncertainty_hz": self.uncertainty_hz.tolist(),
                 "damping_ratios": m.damping_ratios.tolist(),
@@ -66,6 +67,36 @@ class Extraction:
                 "frf_correlation": self.correlation.tolist(),
                 "positions": m.positions.tolist(),
                 "converted_from": list(self.frfs.converted_from)}
+
+
+# the relative precision a file can hold a frequency to: pyuff writes abscissae as E13.5
+# (6 significant digits, half a unit of the last: 5e-6), with room to spare
+FILE_PRECISION = 1e-5
+
+
+def _grid(freq, source):
+    """The axis as lines k df (k whole), and how far it was moved there (None if not).
+
+    LSCF needs lines at whole multiples of the spacing.  An axis written as values
+    carries each to the file's precision only (0.143254 Hz for 1/6.98 Hz): it is snapped
+    to the least-squares grid when every line lies within that precision of it and
+    within 1% of a spacing; anything further is an uneven axis, refused."""
+    i = np.arange(freq.size)
+    nominal = (freq[-1] - freq[0]) / (freq.size - 1)
+    k0 = round(freq[0] / nominal)
+    k = k0 + i
+    df = float(k @ freq / (k @ k))  # the grid k df closest to the axis, k0 as found
+    grid = k * df
+    shift = abs(freq - grid)
+    if np.all(shift <= 1e-12 * freq[-1]):
+        return freq, None
+    if np.all(shift <= FILE_PRECISION * abs(freq) + 1e-12) and np.all(shift <= 0.01 * df):
+        return grid, {"spacing_hz": df, "first_line": int(k0),
+                      "max_shift_hz": float(shift.max())}
+    raise ExtractionError(f"{source}: LSCF needs evenly spaced lines at multiples of the "
+                          f"spacing ({nominal:.6g} Hz); the axis starts at {freq[0]:.6g} Hz and "
+                          f"lies up to {shift.max():.3g} Hz off that grid (more than the "
+                          f"file's precision)")
 
 
 def _diagram(model, band, max_damping, tol_freq, tol_damping):
@@ -165,23 +196,19 @@ def extract(frfs, band=None, n_modes=None, *, near=None, max_order=40, tol_freq=
     """
     import sdypy.EMA as sdypy_ema
 
-    freq = frfs.frequencies_hz
+    freq, snapped = _grid(frfs.frequencies_hz, frfs.source)
     band = (float(freq[0]), float(freq[-1])) if band is None else tuple(map(float, band))
     where = f"band {band[0]:g}-{band[1]:g} Hz"
     if not (freq[0] <= band[0] < band[1] <= freq[-1]):
         raise ExtractionError(f"{frfs.source}: {where} must lie inside the FRFs' axis "
                               f"{freq[0]:g}-{freq[-1]:g} Hz")
     if n_modes is not None and (not isinstance(n_modes, int) or n_modes < 1):
-        raise ValueError(f"n_modes must be a positive integer, got {n_modes!r}")
+        raise ExtractionError(f"n_modes must be a positive integer, got {n_modes!r}")
     # LSCF needs lines k df from 0 Hz.  sdypy pads the missing ones with
     # np.arange(0, f[0], df), which can make one line too many (2.0 / 0.05 in floating
     # point) and shifts every pole by df, silently: pad here, exactly.
     df = (freq[-1] - freq[0]) / (freq.size - 1)
-    k0 = freq[0] / df
-    if not np.allclose(np.diff(freq), df, rtol=1e-6) or abs(k0 - round(k0)) > 1e-6:
-        raise ExtractionError(f"{frfs.source}: LSCF needs evenly spaced lines at multiples of "
-                              f"the spacing ({df:.6g} Hz); the axis starts at {freq[0]:.6g} Hz")
-    k0 = round(k0)
+    k0 = round(freq[0] / df)
     axis = np.concatenate([df * np.arange(k0), freq])
     H = np.hstack([np.zeros((frfs.H.shape[0], k0), complex), frfs.H])
     # sdypy cuts the data at `upper` by nearest line; pass the axis itself past the band
@@ -232,7 +259,7 @@ def extract(frfs, band=None, n_modes=None, *, near=None, max_order=40, tol_freq=
                       zeta[order], source=f"modes of {frfs.source}")
     return Extraction(modal, np.array([c["spread_hz"] for c in chosen])[order],
                       np.array([c["orders"] for c in chosen])[order], corr[order], diagram,
-                      R, frfs, band)
+                      R, frfs, band, snapped)
 
 
 def extract_modes(frfs, band=None, n_modes=None, **options):

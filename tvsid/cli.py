@@ -329,6 +329,9 @@ def _identify(args):
     print(f"added mass:  {mass}")
     print(f"J = {out['J']:.4g} after {out['evaluations']} model evaluations "
           f"({out['strategy']}); path: {' > '.join(out['path'])}")
+    if out.get("equivalent"):
+        print(f"equivalent:  {', '.join(out['equivalent'])} (the data cannot tell them from "
+              f"{out['model']}: each meets the threshold too)")
     if out.get("gap"):
         g = out["gap"]
         where = "" if g["location"] is None else f" at {g['location']:.4g} m"

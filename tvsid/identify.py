@@ -32,8 +32,8 @@ def load_space(space):
         return beam_space()
     path = Path(space)
     if path.suffix not in (".json", ".toml"):
-        raise KnowledgeBaseError(f"unknown model space {space!r}: expected 'beam' or a knowledge-base "
-                         f"file (.json, .toml)")
+        raise KnowledgeBaseError(f"unknown model space {space!r}: expected 'beam' or a "
+                                 f"knowledge-base file (.json, .toml)")
     return KnowledgeBase.from_file(path)
 
 
@@ -69,6 +69,37 @@ def _estimate(frame, measured):
     return float(frame.get("added_mass")), None  # frequencies cannot place the mass
 
 
+def _fit_mass(frame, measured, objective, kb):
+    """The added mass (kg) of ``frame``, at the frame's own position, that minimises J
+    on frequency-only data (where no heuristic can place the mass, the prototype's value
+    was used before: a supported beam with a mass then looked unlike one frequency of a
+    mass-loaded beam, and the plain beam was called exact alone).  A scan of 0..2 beam
+    masses, then bounded Brent's method around the best point."""
+    from scipy.optimize import minimize_scalar
+
+    beam_mass = frame.get("beam").bare().mass
+    cache = {}
+
+    def J(mass):
+        mass = float(round(mass, 12))
+        if mass not in cache:
+            child = kb.create(f"{frame.name}~fit~{len(cache)}", [frame],
+                              slots={"added_mass": max(mass, 1e-12) if mass else 0.0,
+                                     "in_space": False})
+            try:
+                cache[mass] = float(objective(child))
+            finally:
+                kb.delete(child.name)
+        return cache[mass]
+
+    grid = np.concatenate([[0.0], beam_mass * np.geomspace(1e-3, 2.0, 24)])
+    values = [J(m) for m in grid]
+    i = int(np.argmin(values))
+    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
+    res = minimize_scalar(J, bounds=(lo, hi), method="bounded", options={"xatol": 1e-6})
+    return float(res.x) if res.fun < values[i] else float(grid[i])
+
+
 def _has_mass(frame):
     try:
         return bool(frame.get("added_mass")) and frame.understands("estimate_mass")
@@ -90,6 +121,8 @@ class EstimatedObjective:
         if not _has_mass(frame):
             return self.objective(frame)
         mass, where = _estimate(frame, self.measured)
+        if self.measured.shapes is None and frame.get("right") != "free":
+            mass = _fit_mass(frame, self.measured, self.objective, self.kb)
         self.estimates[frame.name] = {"mass": mass, "position": where}
         slots = {"added_mass": mass, "in_space": False}
         if where is not None:
@@ -141,8 +174,9 @@ def identify_model(measured, space="beam", *, strategy="best-first",
     try:
         parameters = [tuple(p) for p in root.get("net_parameters")]
     except SlotMissing:
-        raise KnowledgeBaseError(f"model space root {root.name!r} has no 'net_parameters' slot (the "
-                         f"distinguishing parameters v_j in search order)") from None
+        raise KnowledgeBaseError(f"model space root {root.name!r} has no 'net_parameters' "
+                                 f"slot (the distinguishing parameters v_j in search "
+                                 f"order)") from None
     net = discrimination_net(kb, parameters, root=root.name)
     J = EstimatedObjective(kb, measured, modal_objective(measured, kind=kind))
     options = {"threshold": threshold, "executor": executor}
@@ -150,11 +184,36 @@ def identify_model(measured, space="beam", *, strategy="best-first",
         options["previous"] = previous
     try:
         result = STRATEGIES[strategy](net, J, **options)
+        equivalent = _equivalent(net, result, J, threshold, measured)
     finally:
         J.close()
     boundary, added = describe(result.frame, measured, J.estimates)
     log.info("identified %s (J = %.4g, C = %d)", result.name, result.J, result.evaluations)
+    if equivalent:
+        log.warning("%s: the data cannot tell %s from %s: each meets the threshold J <= %g",
+                    measured.source, result.name, ", ".join(equivalent), threshold)
     return {"model": result.name, "boundary": boundary, "added_mass": added,
             "J": result.J, "evaluations": result.evaluations, "exact": result.exact,
             "path": result.path, "strategy": strategy, "threshold": threshold,
-            "searched": result.searched, "result": result, "kb": kb}
+            "searched": result.searched, "equivalent": equivalent, "result": result,
+            "kb": kb}
+
+
+def _equivalent(net, result, J, threshold, measured):
+    """The models the data cannot tell from an exact answer: every model the search
+    evaluated that meets the threshold too, and, on frequency-only data, the answer's
+    children (which contain it: a mass tending to zero), each at its best-fit mass.  The
+    children's evaluations are not counted in C (the search's cost, eqs. 22-23)."""
+    if not result.exact:
+        return []
+    seen = {}
+    for step in result.trace:
+        for name, value in step.get("children", ()):
+            seen.setdefault(name, value)
+    if measured.shapes is None:
+        kids = [k for k in net.children(result.key, len(result.path) - 1)
+                if net.name(k) != result.name and net.name(k) not in seen]
+        for k in kids:
+            seen[net.name(k)] = J(net.frame(k))
+    return sorted(name for name, value in seen.items()
+                  if name != result.name and value <= threshold)

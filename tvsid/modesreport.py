@@ -14,7 +14,12 @@ def format_extraction(e):
     m = e.modal
     out = [f"FRFs: {e.frfs!r}",
            f"converted to accelerance from: {', '.join(e.frfs.converted_from)}",
-           f"band {e.band[0]:g}-{e.band[1]:g} Hz; {m.n_modes} modes", "",
+           f"band {e.band[0]:g}-{e.band[1]:g} Hz; {m.n_modes} modes"]
+    if e.axis is not None:
+        out.append(f"frequency axis snapped to lines k x {e.axis['spacing_hz']:.9g} Hz "
+                   f"(held to the file's precision; moved up to "
+                   f"{e.axis['max_shift_hz']:.2g} Hz)")
+    out += ["",
            f"{'mode':>4} {'f (Hz)':>11} {'+- (Hz)':>9} {'zeta (%)':>9} {'stable at':>10} "
            f"{'FRF fit':>8}"]
     for j in range(m.n_modes):

@@ -26,17 +26,28 @@ PENALTY = 1e3
 
 
 def _nodes(beam, positions, *, max_elements=40, min_elements=10):
-    """Nodes at every sensor: the coarsest uniform mesh of at least ``min_elements`` that
-    has a node at each (21 elements for the paper's sensors at multiples of L/21), else
-    the sensors and the midpoints between them.  Uniform elements keep the entries that
-    cancel between equal neighbours exactly zero, so EF never divides by round-off."""
+    """Nodes at every sensor and every feature of ``beam`` (segment ends, attachments):
+    the coarsest uniform mesh of at least ``min_elements`` that has a node at each (21
+    elements for the paper's sensors at multiples of L/21), else those points and the
+    midpoints between them.  Uniform elements keep the entries that cancel between equal
+    neighbours exactly zero, so EF never divides by round-off.  (A diagnosed local
+    stiffness loss is a segment: without nodes at its ends the a priori model could not
+    be assembled.)"""
     L = beam.length
-    x = np.asarray(positions, dtype=float) / L
+    features = [a.position for a in beam.attachments]
+    features += [x for sg in beam.segments for x in (sg.start, sg.end)]
+    points = np.concatenate([np.asarray(positions, dtype=float), features])
+    x = points / L
     for n in range(min_elements, max_elements + 1):
         if np.all(abs(x * n - np.round(x * n)) < 1e-3):
-            return np.linspace(0.0, L, n + 1)
-    x = np.unique(np.concatenate([[0.0, L], np.asarray(positions, dtype=float)]))
+            nodes = np.linspace(0.0, L, n + 1)
+            for p in features:  # exactly on the feature (a segment must end at a node)
+                nodes[int(np.argmin(abs(nodes - p)))] = p
+            return nodes
+    x = np.unique(np.concatenate([[0.0, L], points]))
     x = x[(x >= 0) & (x <= L)]
+    keep = np.concatenate([[True], np.diff(x) > 1e-9 * L])
+    x = x[keep]
     return np.unique(np.concatenate([x, 0.5 * (x[:-1] + x[1:])]))
 
 

@@ -331,7 +331,7 @@ class Tracker:
                            executor=self.executor, **self.noise)
             params = res["parameters"]
             out = {k: res[k] for k in ("model", "boundary", "added_mass", "J", "evaluations",
-                                       "exact", "path")}
+                                       "exact", "path", "equivalent")}
             out["searched"] = True
             if res.get("gap"):
                 out["gap"] = {k: res["gap"][k] for k in ("effect", "location", "parameters",
@@ -377,7 +377,8 @@ def track_files(files, *, read, journal=None, resume=False, executor=None, on_ep
     ``read(path)`` gives the ModalData of a file.  An unreadable file is recorded as
     skipped, and a measurement whose epoch fails (an error in identification) as a failed
     epoch with its reason; the run goes on.  When no file could be read at all, a
-    ``UsageError`` says so (and a journal this run created is removed).  ``options`` go to :class:`Tracker`; ``streams`` (the folders given) go into
+    ``UsageError`` says so (and a journal this run created is removed).  ``options`` go
+    to :class:`Tracker`; ``streams`` (the folders given) go into
     the journal's header with every file's size and hash.  A module-level function, so a
     whole structure can be one task on a Dask worker (the journal is then written where
     the worker runs).  ``on_epoch(record, path)`` is called after each epoch, and
@@ -415,6 +416,7 @@ def track_files(files, *, read, journal=None, resume=False, executor=None, on_ep
             if tracker.journal is not None:
                 tracker.journal.discard()
             where = ", ".join(map(str, streams)) if streams else files[0].parent
+            first = reasons[0] if reasons else out[0]["error"]
             raise UsageError(f"{where}: no file of the stream could be read ({len(out)} "
-                             f"tried; {files[0].name}: {reasons[0] if reasons else out[0]['error']})")
+                             f"tried; {files[0].name}: {first})")
     return out

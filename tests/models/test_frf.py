@@ -214,3 +214,27 @@ def test_lscf_needs_lines_on_multiples_of_the_spacing(cantilever):
     with pytest.raises(ExtractionError, match=r"multiples of the spacing \(0\.05 Hz\); the "
                                               r"axis starts at 2\.013 Hz"):
         extract(shifted, (3.0, 400.0))
+
+
+def test_an_axis_written_as_values_is_snapped_to_its_grid(tmp_path):
+    """pyuff writes an uneven abscissa as values with 6 significant digits: 1/6.98 Hz
+    lines come back as 2.00573, 2.149, 2.29226 ... (up to 5e-6 off), which LSCF refused.
+    Within the file's precision they are snapped to the grid, and the report says so."""
+    fe = assemble(BEAM, 60)
+    sensors = np.linspace(0.2, 1.0, 5)
+    df = 1 / 6.98
+    freq = df * np.arange(14, 2800)
+    frfs = frf_of(fe, sensors, 1.0, freq, C=rayleigh(fe.M, fe.K, 0.01, 5, 300), noise=0.005,
+                  rng=2)
+    rows = [(j + 1, freq, frfs.H[j]) for j in range(5)]
+    path = _write58(tmp_path / "values.uff", rows,
+                    over={j + 1: {"abscissa_spacing": 0, "abscissa_inc": 0.0, "ref_node": 5}
+                          for j in range(5)})
+    back = read_frf(path, positions=dict(zip(range(1, 6), sensors, strict=True)))
+    assert 0 < np.max(abs(back.frequencies_hz / freq - 1)) < 1e-5  # as the file holds it
+    e = extract(back, (20.0, 380.0), n_modes=4)
+    assert e.axis["spacing_hz"] == pytest.approx(df, rel=1e-8)  # from 6-digit values
+    assert e.axis["first_line"] == 14 and 0 < e.axis["max_shift_hz"] < 2e-3
+    f_true = np.sqrt(scipy.linalg.eigh(fe.K, fe.M, eigvals_only=True)[1:5]) / (2 * np.pi)
+    np.testing.assert_allclose(e.modal.frequencies_hz, f_true, rtol=1e-3)
+    assert "snapped" in __import__("tvsid.modesreport").modesreport.format_extraction(e)

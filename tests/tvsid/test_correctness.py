@@ -1,0 +1,107 @@
+"""Wrong answers without a warning, and crashes, that were found trying tvsid as a new user
+would; each test failed before its fix."""
+
+import json
+import logging
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from models.beam import Beam, assemble, fe_modal_data
+from models.modal import ModalData, corrupt
+from models.space import PAPER_BEAM, SENSOR_FRACTIONS
+from models.transfer import transfer_frequencies, transfer_modal_data
+from tvsid.cli import main
+from tvsid.identify import identify_model
+from tvsid.pipeline import identify
+
+
+def _off_prototype(**ends):
+    # E 0.4% up and density 0.3% down: a truth that is no candidate at its own values
+    p = PAPER_BEAM | {"youngs_modulus": PAPER_BEAM["youngs_modulus"] * 1.004,
+                      "density": PAPER_BEAM["density"] * 0.997}
+    return Beam(**p, **ends)
+
+
+@pytest.mark.parametrize("sensors", [25, 6])
+def test_an_exact_twenty_mode_cantilever_is_named_the_cantilever(sensors, caplog):
+    """From a converged FE (300 elements, not the closed form the space uses) with 1%
+    noise: was a tip-mass beam, because the closed form invented roots from mode 12."""
+    truth = _off_prototype()
+    x = (np.linspace(0, 1, sensors) if sensors != 6 else np.asarray(SENSOR_FRACTIONS)) \
+        * truth.length
+    measured = corrupt(fe_modal_data(assemble(truth, 300), 20, x), 1, seed=3)
+    with caplog.at_level(logging.WARNING):
+        out = identify_model(measured, "beam")
+    assert out["model"] == "cantilever" and out["exact"]
+    warned = any("20 modes but 6 sensors" in r.message for r in caplog.records)
+    assert warned == (sensors == 6)  # more modes than sensors: MAC cannot tell them apart
+
+
+def test_frequency_only_data_reports_the_models_it_cannot_tell_apart():
+    """One frequency of a supported beam, with or without a mass: both explain it (was:
+    "supported", exact, alone)."""
+    plain = _off_prototype(left="pinned", right="pinned")
+    for truth in (plain, plain.with_mass(0.35 * plain.length, 0.25 * plain.mass)):
+        out = identify_model(ModalData(transfer_frequencies(truth, 1)), "beam")
+        assert out["model"] == "supported" and out["equivalent"] == ["supported_added_mass"]
+    with_shapes = transfer_modal_data(plain, 5, np.asarray(SENSOR_FRACTIONS) * plain.length)
+    assert identify_model(corrupt(with_shapes, 2, seed=1), "beam")["equivalent"] == []
+
+
+def test_a_diagnosed_local_stiffness_loss_goes_through_parameter_identification():
+    """Was "segments must start and end at nodes": the a priori mesh had nodes at the
+    sensors only, not at the ends of the diagnosed segment."""
+    truth = _off_prototype().with_segment(0.50, 0.62, 0.05)
+    x = np.linspace(0, truth.length, 9)
+    out = identify(corrupt(transfer_modal_data(truth, 6, x), 0.5, seed=2), "beam")
+    assert out["gap"]["effect"] == "local_stiffness_loss"
+    assert abs(out["gap"]["location"] - 0.56) < 0.1 * truth.length
+    assert out["apriori_beam"].segments and out["parameters"]["parameters"]
+
+
+def test_a_beam_in_millimetres_is_warned_about(tmp_path, caplog):
+    from models.io import read_beam
+
+    spec = tmp_path / "beam.toml"
+    spec.write_text('[beam]\nlength = 1200\nwidth = 19\nheight = 4.8\n'
+                    'youngs_modulus = 69e9\ndensity = 2710\n')
+    with caplog.at_level(logging.WARNING, logger="models.io"):
+        read_beam(spec)
+    assert "look like millimetres" in caplog.text
+    caplog.clear()
+    spec.write_text(spec.read_text().replace("1200", "1.2").replace("19", "0.019")
+                    .replace("4.8", "0.0048"))
+    with caplog.at_level(logging.WARNING, logger="models.io"):
+        read_beam(spec)
+    assert "millimetres" not in caplog.text
+
+
+def test_paper_help_prints_without_a_traceback():
+    run = subprocess.run([sys.executable, "-m", "tvsid", "paper", "--help"],
+                         capture_output=True, text=True)
+    assert run.returncode == 0 and "10% noise" in run.stdout and not run.stderr
+
+
+def test_ctrl_c_prints_one_line_and_exits_130():
+    proc = subprocess.Popen([sys.executable, "-m", "tvsid", "gap-bench", "--cases", "40"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(4)  # well into the run
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    lines = [x for x in err.splitlines() if x.strip()]
+    assert proc.returncode == 130, err
+    assert lines[-1] == "tvsid gap-bench: interrupted" and "Traceback" not in err
+
+
+def test_identify_json_carries_the_equivalent_models(tmp_path, capsys):
+    truth = _off_prototype(left="pinned", right="pinned")
+    path = tmp_path / "one.json"
+    path.write_text(json.dumps({"frequencies_hz": transfer_frequencies(truth, 1).tolist()}))
+    assert main(["identify", "--measured", str(path), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["equivalent"] == ["supported_added_mass"]
