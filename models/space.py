@@ -29,6 +29,8 @@ from .modal import modal_analysis
 __all__ = [
     "FIG8",
     "INCH",
+    "POUND",
+    "PSI",
     "PAPER_BEAM",
     "SENSOR_FRACTIONS",
     "beam_demon",
@@ -38,15 +40,40 @@ __all__ = [
     "response_demon",
 ]
 
-INCH = 0.0254  # m
-# the aluminum beam of Fig. 8: L = 47.25 in, b = 0.75 in, h = 0.1875 in; E and rho are
-# handbook values for aluminum (the paper does not print them)
+INCH = 0.0254  # m, exactly
+PSI = 4.4482216152605 / INCH**2  # Pa: one pound-force (exactly 0.45359237 kg x g_n) per in^2
+POUND = 0.45359237  # kg, exactly
+# the aluminum beam of Fig. 8: L = 47.25 in, b = 0.75 in, h = 0.1875 in.  The paper says
+# only "aluminum", in inches: the standard US customary constants of aluminum alloy,
+# E = 10.0e6 psi and a weight density of 0.0975 lb/in^3 (e.g. MIL-HDBK-5, 2024/6061;
+# converted exactly: 68.948 GPa, 2698.8 kg/m^3), give Fig. 8's three first frequencies
+# within 0.02% (SI handbook values, 69 GPa and 2710 kg/m^3, were 0.17% low)
 PAPER_BEAM = {"length": 47.25 * INCH, "width": 0.75 * INCH, "height": 0.1875 * INCH,
-              "youngs_modulus": 69e9, "density": 2710.0, "poisson_ratio": 0.33}
+              "youngs_modulus": 10.0e6 * PSI, "density": 0.0975 * POUND / INCH**3,
+              "poisson_ratio": 0.33}
 SENSOR_FRACTIONS = (0.0, 0.2381, 0.4286, 0.619, 0.8095, 1.0)  # x / L of Fig. 8
-# Fig. 8 as printed: first frequencies (Hz) and the first cantilever mode at the sensors
+# Fig. 8 as printed: first frequencies (Hz) and first modes at the sensors (None where
+# the printed figure is illegible), the tip-mass run, and the 5-DOF mass matrices
+# (lb s^2/in; the numbers after each model's name are its added-mass estimate and its
+# position x/L: .3936654 lb s^2/in at the tip for the tip-mass run)
 FIG8 = {"cantilever": 2.6996, "supported": 7.579, "clamped_supported": 11.841,
-        "cantilever_shape": (0.0, 0.0888, 0.2598, 0.4853, 0.7385, 1.0)}
+        "cantilever_tip_mass": 0.3248,
+        "cantilever_shape": (0.0, 0.0888, 0.2598, 0.4853, 0.7385, 1.0),
+        "supported_shape": (0.0, 0.6977, 1.0, 0.9548, None, 0.0),
+        "clamped_supported_shape": (0.0, None, 0.8633, 1.0, 0.6655, 0.0),
+        "cantilever_tip_mass_shape": (0.0, 0.07843, 0.2365, 0.4566, 0.718, 1.0),
+        "tip_mass_printed_lb_s2_per_in": 0.3936654,
+        "mass_matrix_cantilever": (
+            (0.0002888, 0.00002849, -0.00001633, 6.142e-6, -2.054e-6),
+            (0.00002849, 0.0002815, 0.00003115, -0.0000151, 6.459e-6),
+            (-0.00001633, 0.00003115, 0.0002823, 0.00002513, -0.00001856),
+            (6.142e-6, -0.0000151, 0.00002513, 0.0002974, 0.00005039),
+            (-2.054e-6, 6.459e-6, -0.00001856, 0.00005039, 0.00008936)),
+        "mass_matrix_supported": (
+            (0.0003536, 3.91e-6, -8.688e-6, 3.993e-6),
+            (3.91e-6, 0.0002907, 0.00002833, -0.00001432),
+            (-8.688e-6, 0.00002833, 0.0002832, 0.0000249),
+            (3.993e-6, -0.00001432, 0.0000249, 0.0002975))}
 
 MODELS = {
     # name: (parent, own slots)
@@ -201,7 +228,7 @@ def beam_space(*, n_modes=5, n_elements=40, beam=None):
 
     >>> kb = beam_space()
     >>> round(float(kb["supported"].get("response").frequencies_hz[0]), 3)
-    7.565
+    7.578
     >>> kb["cantilever_tip_mass"].explain("youngs_modulus").frame
     'structure'
     """

@@ -1,42 +1,139 @@
 """Reproductions of the paper's tables and figures (``tvsid paper ...``)."""
 
+import math
+
 import numpy as np
 
 from models.modal import corrupt
-from models.space import FIG8, SENSOR_FRACTIONS, beam_space
+from models.space import FIG8, INCH, POUND, SENSOR_FRACTIONS, beam_space
 
 __all__ = ["fig8", "format_fig8", "format_search", "search_runs"]
 
 
+LB_S2_PER_IN = POUND * 9.80665 / INCH  # kg in one lbf s^2/in (the paper's mass unit)
+
+
+def _tip_mass_for(beam, frequency_hz):
+    """The tip mass (kg) that puts the cantilever's first frequency at ``frequency_hz``."""
+    from scipy.optimize import brentq
+
+    from models.exact import frequencies
+
+    def gap(log_ratio):
+        return frequencies(beam.with_mass(beam.length, beam.mass * math.exp(log_ratio)),
+                           1)[0] - frequency_hz
+
+    return beam.mass * math.exp(brentq(gap, math.log(1e-3), math.log(1e4), xtol=1e-12))
+
+
+def _configuration(name, beam, paper_hz, paper_shape):
+    from models.exact import frequencies, mode_shape
+
+    x = np.asarray(SENSOR_FRACTIONS) * beam.length
+    f1 = float(frequencies(beam, 1)[0])
+    shape = mode_shape(beam, f1, x)
+    shape = shape / shape[np.argmax(abs(shape))] + 0.0  # + 0.0: no "-0.0" at a support
+    return {"model": name, "paper_hz": paper_hz, "computed_hz": f1,
+            "relative_difference": f1 / paper_hz - 1,
+            "shape": [{"x_over_L": xl, "paper": p, "computed": float(c),
+                       "difference": None if p is None else float(c) - p}
+                      for xl, p, c in zip(SENSOR_FRACTIONS, paper_shape, shape, strict=True)]}
+
+
+def _mass_matrix(beam):
+    """Fig. 8's 5-DOF mass matrix: five elements with nodes at the sensors, consistent
+    mass, Guyan-condensed onto the deflections at the sensors past the left end (the free
+    ones), in lb s^2/in.  It reproduces the printed entries to their four digits, which
+    tells what the paper printed: no stiffness matrix is printed in Fig. 8."""
+    from models.beam import assemble
+    from paramid import guyan
+
+    x = np.asarray(SENSOR_FRACTIONS) * beam.length
+    fe = assemble(beam, nodes=x)
+    master = []
+    for xi in x:
+        try:
+            master.append(fe.dof(xi, "w"))
+        except ValueError:  # a support: that deflection is constrained
+            continue
+    M, _ = guyan(fe.M, fe.K, master)
+    return M / LB_S2_PER_IN
+
+
 def fig8():
-    """Fig. 8: first frequencies of the three families and the first cantilever mode, as
-    computed here beside the paper's printed numbers."""
+    """Fig. 8: the first frequency and mode shape of every configuration, the tip-mass
+    run, and the 5-DOF mass matrices, computed here beside the paper's printed numbers.
+
+    The beam is the paper's aluminum one with US customary constants (see
+    :data:`models.space.PAPER_BEAM`); frequencies and shapes from the closed form.
+    """
     kb = beam_space()
-    rows = []
-    for name in ("cantilever", "supported", "clamped_supported"):
-        f1 = float(kb[name].get("response").frequencies_hz[0])
-        rows.append({"model": name, "paper_hz": FIG8[name], "computed_hz": f1,
-                     "relative_difference": f1 / FIG8[name] - 1})
-    shape = kb["cantilever"].get("response").shapes[:, 0]
+    plain = kb["cantilever"].get("beam")
+    configurations = [
+        _configuration(name, kb[name].get("beam").bare(), FIG8[name], FIG8[f"{name}_shape"])
+        for name in ("cantilever", "supported", "clamped_supported")]
+    # the tip-mass run: the response printed (0.3248 Hz and its shape) is the reading
+    # taken; the tip mass is the one that reproduces the frequency, 16.6 beam masses.  The
+    # mass printed beside the model (.3937 lb s^2/in, 234 beam masses) is the model's
+    # estimate in the paper and cannot be the truth: it gives 0.087 Hz
+    tip = _tip_mass_for(plain, FIG8["cantilever_tip_mass"])
+    run = _configuration("cantilever_tip_mass", plain.with_mass(plain.length, tip),
+                         FIG8["cantilever_tip_mass"], FIG8["cantilever_tip_mass_shape"])
+    printed = FIG8["tip_mass_printed_lb_s2_per_in"] * LB_S2_PER_IN
+    other = _configuration("cantilever_tip_mass", plain.with_mass(plain.length, printed),
+                           FIG8["cantilever_tip_mass"], FIG8["cantilever_tip_mass_shape"])
+    run |= {"reading": "the printed response (frequency and shape): the tip mass that "
+                       "gives 0.3248 Hz",
+            "tip_mass_kg": tip, "tip_mass_beam_masses": tip / plain.mass,
+            "other_reading": other | {
+                "reading": "the printed mass estimate, .3936654 lb s^2/in at the tip",
+                "tip_mass_kg": printed, "tip_mass_beam_masses": printed / plain.mass}}
+    configurations.append(run)
+    matrices = []
+    for name, beam in (("cantilever", plain), ("supported", kb["supported"].get("beam"))):
+        paper, computed = np.array(FIG8[f"mass_matrix_{name}"]), _mass_matrix(beam)
+        matrices.append({"model": name, "unit": "lb s^2/in", "paper": paper.tolist(),
+                         "computed": computed.tolist(),
+                         "relative_difference": (computed / paper - 1).tolist(),
+                         "max_relative_difference": float(np.max(abs(computed / paper - 1)))})
+    cantilever = configurations[0]
     return {
-        "frequencies": rows,
-        "cantilever_mode_1": [{"x_over_L": x, "paper": p, "computed": float(c)}
-                              for x, p, c in zip(SENSOR_FRACTIONS, FIG8["cantilever_shape"],
-                                                 shape, strict=True)],
-        "beam": "aluminum, L = 47.25 in, b = 0.75 in, h = 0.1875 in; E = 69 GPa, "
-                "rho = 2710 kg/m^3 (handbook values; the paper gives none)",
+        "configurations": configurations,
+        "mass_matrices": matrices,
+        # the keys of earlier versions: first frequencies and the cantilever's mode
+        "frequencies": [{k: c[k] for k in ("model", "paper_hz", "computed_hz",
+                                           "relative_difference")}
+                        for c in configurations[:3]],
+        "cantilever_mode_1": [{k: r[k] for k in ("x_over_L", "paper", "computed")}
+                              for r in cantilever["shape"]],
+        "beam": "aluminum, L = 47.25 in, b = 0.75 in, h = 0.1875 in; E = 10.0e6 psi, weight "
+                "density 0.0975 lb/in^3 (US customary handbook values; the paper gives none)",
     }
 
 
 def format_fig8(result):
     out = ["Fig. 8: the paper's beam (" + result["beam"] + ")", "",
-           f"{'model':<20} {'paper Hz':>9} {'tvsid Hz':>9} {'diff':>7}"]
-    for r in result["frequencies"]:
-        out.append(f"{r['model']:<20} {r['paper_hz']:>9.4f} {r['computed_hz']:>9.4f} "
-                   f"{100 * r['relative_difference']:>6.2f}%")
-    out += ["", "first cantilever mode", f"{'x/L':>7} {'paper':>7} {'tvsid':>7}"]
-    for r in result["cantilever_mode_1"]:
-        out.append(f"{r['x_over_L']:>7.4f} {r['paper']:>7.4f} {r['computed']:>7.4f}")
+           f"{'model':<20} {'paper Hz':>9} {'tvsid Hz':>9} {'diff':>8}   mode 1 at x/L = "
+           + " ".join(f"{r['x_over_L']:>6.4f}" for r in result["configurations"][0]["shape"])]
+    for c in result["configurations"]:
+        rows = [c] + ([c["other_reading"]] if "other_reading" in c else [])
+        for k, r in enumerate(rows):
+            label = r["model"] if k == 0 else "  (printed mass)"
+            paper = " ".join("     -" if p["paper"] is None else f"{p['paper']:>6.4f}"
+                             for p in r["shape"])
+            ours = " ".join(f"{p['computed']:>6.4f}" for p in r["shape"])
+            out.append(f"{label:<20} {r['paper_hz']:>9.4f} {r['computed_hz']:>9.4f} "
+                       f"{100 * r['relative_difference']:>7.3f}%   paper {paper}")
+            out.append(f"{'':<50} tvsid {ours}")
+            if "tip_mass_kg" in r:
+                out.append(f"{'':<22}reading: {r['reading']} ({r['tip_mass_kg']:.4g} kg, "
+                           f"{r['tip_mass_beam_masses']:.1f} beam masses)")
+    for m in result["mass_matrices"]:
+        out += ["", f"5-DOF mass matrix of the {m['model']} ({m['unit']}), paper / tvsid, "
+                    f"largest relative difference {100 * m['max_relative_difference']:.2f}%"]
+        for p, c in zip(m["paper"], m["computed"], strict=True):
+            out.append("  " + " ".join(f"{v:>11.4g}" for v in p) + "   |"
+                       + " ".join(f"{v:>11.4g}" for v in c))
     return "\n".join(out)
 
 

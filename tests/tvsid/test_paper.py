@@ -1,0 +1,47 @@
+"""The paper reproduced from code: Fig. 8 to four digits (every configuration, the tip-mass
+run under the reading taken, the 5-DOF mass matrices)."""
+
+import json
+
+import pytest
+
+from tvsid.cli import main
+
+
+@pytest.fixture(scope="module")
+def fig8():
+    from tvsid.paper import fig8
+
+    return fig8()
+
+
+def test_every_configuration_of_fig8_to_four_digits(fig8):
+    names = [c["model"] for c in fig8["configurations"]]
+    assert names == ["cantilever", "supported", "clamped_supported", "cantilever_tip_mass"]
+    for c in fig8["configurations"]:
+        assert abs(c["relative_difference"]) <= 5e-4, c["model"]
+        legible = [r for r in c["shape"] if r["paper"] is not None]
+        assert len(legible) >= 5 and all(abs(r["difference"]) <= 1e-3 for r in legible)
+
+
+def test_the_tip_mass_run_reading_and_the_other(fig8):
+    run = fig8["configurations"][3]
+    assert 16 < run["tip_mass_beam_masses"] < 17  # what reproduces 0.3248 Hz and its shape
+    other = run["other_reading"]  # the printed .3937 lb s^2/in: 234 beam masses, 0.087 Hz
+    assert 230 < other["tip_mass_beam_masses"] < 240
+    assert other["computed_hz"] == pytest.approx(0.0868, abs=5e-4)
+
+
+def test_the_mass_matrices_of_fig8(fig8):
+    by = {m["model"]: m for m in fig8["mass_matrices"]}
+    assert len(by["cantilever"]["paper"]) == 5 and len(by["supported"]["paper"]) == 4
+    # four printed digits: the diagonal to 0.05%, every entry to 1%
+    for m in by.values():
+        assert m["max_relative_difference"] < 0.01
+        assert all(abs(m["relative_difference"][i][i]) < 5e-4 for i in range(len(m["paper"])))
+
+
+def test_paper_fig8_json_holds_it_all(capsys):
+    assert main(["paper", "fig8", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert {"configurations", "mass_matrices", "beam"} <= set(data)
