@@ -92,7 +92,9 @@ MEASURED = ("modal data (.uff/.unv datasets 15 + 55, or .json), or a UFF file of
 
 PAPER = {"fig8": "first frequencies and cantilever mode of Fig. 8",
          "search": "Fig. 8's identification runs with 10%% noise, per strategy",
-         "fig10": "EF with model + parameter ID against parameter ID alone"}
+         "fig10": "EF with model + parameter ID against parameter ID alone",
+         "theory": "separations and the conditions (43), (45) per node of the beam net; "
+                   "the parameter-error bounds (46)-(48)"}
 
 
 def _paper(args):
@@ -109,6 +111,8 @@ def _paper(args):
             result = {"rows": [{k: r[k] for k in ("structure", "ef_model_and_parameter_id",
                                                   "ef_parameter_id_only")}
                                for r in result["rows"]]}
+    elif args.item == "theory":
+        result, text = paper.theory(trials=args.trials or 20), paper.format_theory
     else:
         result, text = paper.search_runs(trials=args.trials or 100), paper.format_search
     print(json.dumps(result, indent=1) if args.json else text(result))
@@ -389,7 +393,7 @@ def build_parser():
     paper.add_argument("--json", action="store_true", help="print JSON on stdout")
     paper.set_defaults(run=_paper)
     paper.add_argument("--trials", type=_count, default=None,
-                       help="trials per structure (search: 100, fig10: 10)")
+                       help="trials per structure (search: 100, fig10: 20, theory: 20)")
     paper.add_argument("--plot", default=None,
                        help="folder for fig10's bar chart (default ./tvsid-paper)")
     g = sub.add_parser("gap", help="diagnose the sim-to-real gap of a nominal beam model")

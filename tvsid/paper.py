@@ -199,6 +199,179 @@ def format_search(result):
     return "\n".join(out)
 
 
+def _beam_net(kb):
+    from search.net import discrimination_net
+
+    root = kb["structure"]
+    return discrimination_net(kb, [tuple(p) for p in root.get("net_parameters")],
+                              root="structure")
+
+
+def _set(kb, frame, slot, value):
+    """J of ``frame`` with one slot changed: a transient child."""
+    child = kb.create(f"{frame.name}~theta~{slot}", [frame], slots={slot: value,
+                                                                    "in_space": False})
+    return child
+
+
+def _parameter_bounds(kb, net, truth, measured, dh_by_level):
+    """Eqs. (46)-(48) for the true model's continuous parameters: the largest error
+    delta_b for which |J(theta + d) - J(theta)| < Delta-h*/2 at the model's level, and
+    eq. (47) just inside it (every error raises J)."""
+    from search.objectives import modal_objective
+    from search.theory import condition_47, parameter_error_bound
+
+    J = modal_objective(measured)
+    frame = kb[truth]
+    level = 2 if frame.parents[0].name != "structure" else 1
+    dh = dh_by_level[level]
+    out = []
+    for slot, unit in (("added_mass", "kg"), ("mass_position_fraction", "x/L")):
+        if truth == "cantilever_tip_mass" and slot == "mass_position_fraction":
+            continue  # the tip mass sits at the tip: no position to get wrong
+        theta = float(frame.get(slot))
+
+        def j_of(value, slot=slot):
+            child = _set(kb, frame, slot, value)
+            try:
+                return float(J(child))
+            finally:
+                kb.delete(child.name)
+
+        delta = parameter_error_bound(j_of, theta, dh, step=1e-3 * theta, tol=1e-6,
+                                      lower=0.0, upper=1.0 if unit == "x/L" else math.inf)
+        probes = [-0.99 * delta, -0.5 * delta, 0.5 * delta, 0.99 * delta]
+        probes = [d for d in probes if 0 <= theta + d <= (1.0 if unit == "x/L" else 1e9)]
+        out.append({"model": truth, "parameter": slot, "unit": unit, "value": theta,
+                    "level": level, "dh_star": dh, "delta_b": delta,
+                    "delta_b_relative": delta / theta,
+                    "eq47_holds": condition_47(j_of, theta, probes)})
+    return out
+
+
+def theory(trials=20, noise_percent=10.0, seed=0):
+    """The convergence theory on the beam net of Fig. 7 at the paper's noise.
+
+    For each true structure (its exact, transfer-matrix response with ``noise_percent``
+    noise, ``trials`` seeds) and eq. (29)'s J: Delta-h*(k) per level, Delta-h-bar of each
+    expanded node's family, and the verdicts of eq. (43) (well ordered: best-first with
+    self-children finds the optimum without backtracking) and eq. (45) (2 Delta-h-bar(k+1)
+    < Delta-h*(k): the conventional tree, and hill-climbing, do too), per node and how
+    often over the trials.  Then eqs. (46)-(48) with eq. (47) for the continuous
+    parameters of the two mass models, on noise-free data: how far a parameter may be off
+    before the search can be misled.
+    """
+    from models.transfer import transfer_modal_data
+    from search.objectives import modal_objective
+    from search.strategies import best_first, hill_climb
+    from search.theory import family_spreads, separations
+
+    from .identify import DEFAULT_THRESHOLD
+
+    kb = beam_space()
+    net = _beam_net(kb)
+    x = np.asarray(SENSOR_FRACTIONS) * kb["structure"].get("length")
+    rows, bounds = [], []
+    for truth in PAPER_MODELS:
+        exact = transfer_modal_data(kb[truth].get("beam"), 5, x)
+        per_trial, found = [], {"best-first": 0, "hill-climb": 0}
+        for t in range(trials):
+            J = modal_objective(corrupt(exact, noise_percent, seed=seed + t))
+            for name, strategy in (("best-first", best_first), ("hill-climb", hill_climb)):
+                found[name] += strategy(net, J, threshold=DEFAULT_THRESHOLD).name == truth
+            sep = {s.level: s for s in separations(net, J)}
+            nodes = []
+            for level, name, spread in family_spreads(net, J):
+                if level - 1 not in sep:  # the root's family: no level above to compare
+                    continue
+                above = sep[level - 1].dh_star
+                nodes.append({"node": name, "level": level - 1, "dh_star": above,
+                              "dh_bar": spread, "eq43": above > spread,
+                              "eq45": 2 * spread < above})
+            per_trial.append((sep, nodes))
+        first_sep, first_nodes = per_trial[0]
+        rows.append({
+            "structure": truth, "trials": trials,
+            "levels": [{"level": s.level, "dh_star": s.dh_star, "dh_bar": s.dh_bar}
+                       for s in first_sep.values()],
+            "nodes": [n | {
+                "eq43_fraction": float(np.mean([m["eq43"] for _, ns in per_trial
+                                                for m in ns if m["node"] == n["node"]])),
+                "eq45_fraction": float(np.mean([m["eq45"] for _, ns in per_trial
+                                                for m in ns if m["node"] == n["node"]]))}
+                      for n in first_nodes],
+            "eq43_fraction": float(np.mean([all(n["eq43"] for n in ns)
+                                            for _, ns in per_trial])),
+            "eq45_fraction": float(np.mean([all(n["eq45"] for n in ns)
+                                            for _, ns in per_trial])),
+            "best_first_correct": found["best-first"] / trials,
+            "hill_climb_correct": found["hill-climb"] / trials})
+        if truth in ("cantilever_tip_mass", "supported_added_mass"):
+            clean = modal_objective(exact)
+            dh = {s.level: s.dh_star for s in separations(net, clean)}
+            bounds += _parameter_bounds(kb, net, truth, exact, dh)
+    return {"noise_percent": noise_percent, "trials": trials, "seed": seed, "rows": rows,
+            "parameter_bounds": bounds, "discussion": _discussion(rows, noise_percent)}
+
+
+def _discussion(rows, noise_percent):
+    """What the verdicts mean for best-first and hill-climbing, from these numbers."""
+    failing = [(r["structure"], n) for r in rows for n in r["nodes"]
+               if n["eq43_fraction"] < 0.5]
+    text = ("Where eq. (43) fails at a node, the models one level up are closer to each "
+            "other (Delta-h*) than that node's family is wide (Delta-h-bar): the data can "
+            "make that family's parent look better than the sibling above the truth. "
+            "Best-first then backtracks (its frontier keeps every evaluated node), costing "
+            "more than eq. (22) counts but still reaching the truth; hill-climbing, which "
+            "never goes back, can stay in the wrong family.  Eq. (45) is the stronger "
+            "condition under which hill-climbing and the conventional tree are safe too.")
+    if failing:
+        cases = "; ".join(f"truth {t}: node {n['node']}, Delta-h*({n['level']}) "
+                          f"{n['dh_star']:.3g} < Delta-h-bar({n['level'] + 1}) "
+                          f"{n['dh_bar']:.3g}" for t, n in failing)
+        text += (f"  On the beam net at {noise_percent:g}% noise (43) fails mostly at: "
+                 f"{cases}.  So the paper's claim of a well-ordered net does not hold there.")
+        kb = beam_space()
+        off = all(n["node"] not in (t, kb[t].parents[0].name) for t, n in failing)
+        by = {r["structure"]: r for r in rows}
+        worst = min(min(by[t]["best_first_correct"], by[t]["hill_climb_correct"])
+                    for t, _ in failing)
+        if off:
+            text += ("  But (43) is sufficient, not necessary: every failing node lies off "
+                     "the truth's path (a wide family beside it, not above it), so neither "
+                     "strategy is misled: both found the truth in "
+                     + ("every trial." if worst == 1 else
+                        f"at least {100 * worst:.0f}% of those trials."))
+    return text
+
+
+def format_theory(result):
+    out = [f"The convergence theory on the beam net, {result['noise_percent']:g}% noise, "
+           f"{result['trials']} trials per structure (eq. 29's J; first trial's numbers)", ""]
+    for r in result["rows"]:
+        levels = "; ".join(f"level {v['level']}: dh* {v['dh_star']:.4g}, dh_bar "
+                           f"{v['dh_bar']:.4g}" for v in r["levels"])
+        out.append(f"truth {r['structure']}: {levels}")
+        out.append(f"  (43) at every node in {100 * r['eq43_fraction']:.0f}% of the trials, "
+                   f"(45) in {100 * r['eq45_fraction']:.0f}%; the truth found by best-first "
+                   f"in {100 * r['best_first_correct']:.0f}%, by hill-climbing in "
+                   f"{100 * r['hill_climb_correct']:.0f}%")
+        for n in r["nodes"]:
+            out.append(f"    node {n['node']:<22} dh*({n['level']}) {n['dh_star']:>8.4g}  "
+                       f"dh_bar({n['level'] + 1}) {n['dh_bar']:>8.4g}  (43) "
+                       f"{'holds' if n['eq43'] else 'fails'} ({100 * n['eq43_fraction']:.0f}%)"
+                       f"  (45) {'holds' if n['eq45'] else 'fails'} "
+                       f"({100 * n['eq45_fraction']:.0f}%)")
+    out += ["", "parameter-error bounds, eqs. (46)-(48), noise-free data:"]
+    for b in result["parameter_bounds"]:
+        out.append(f"  {b['model']:<22} {b['parameter']:<22} {b['value']:.4g} {b['unit']}: "
+                   f"|error| < {b['delta_b']:.4g} ({100 * b['delta_b_relative']:.1f}%) keeps "
+                   f"|dJ| < dh*({b['level']})/2 = {b['dh_star'] / 2:.4g}; eq. (47) "
+                   f"{'holds' if b['eq47_holds'] else 'fails'}")
+    out += ["", result["discussion"]]
+    return "\n".join(out)
+
+
 FIG10_STRUCTURES = ("cantilever_tip_mass", "supported", "clamped_supported", OUTSIDE)
 
 

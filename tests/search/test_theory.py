@@ -4,7 +4,7 @@ the parameter-error bounds (46)-(48) and the appendix example (A3)-(A6)."""
 import itertools
 
 import pytest
-from hypothesis import HealthCheck, assume, find, given, settings
+from hypothesis import find, given, settings
 from hypothesis import strategies as st
 
 from search.net import regular_lazy_net, tree_net
@@ -26,16 +26,20 @@ def J_of(net):
 
 @st.composite
 def trees(draw, max_depth=3, max_branch=4):
-    """Random irregular trees of J values (integers 1..200, so J never meets 0)."""
+    """Random irregular trees of J values (integers 1..200, so J never meets 0).  The first
+    model of level 1 always has children, so no tree is a one-level choice (those made
+    the filtered tests below vacuous: 228 of 300 examples were)."""
     counter = itertools.count()
 
-    def sub(depth):
+    def sub(depth, first=False):
         if depth > max_depth:
             return {}
-        n = draw(st.integers(0 if depth > 1 else 2, max_branch))
+        low = 2 if depth == 1 else (1 if first and max_depth >= 2 else 0)
+        n = draw(st.integers(low, max_branch))
         out = {}
-        for _ in range(n):
-            out[f"m{next(counter)}"] = (draw(st.integers(1, 200)), sub(depth + 1))
+        for i in range(n):
+            out[f"m{next(counter)}"] = (draw(st.integers(1, 200)),
+                                        sub(depth + 1, first=depth == 1 and i == 0))
         return out
 
     return sub(1)
@@ -45,21 +49,8 @@ def best_leaf(net):
     return min(net.graph.nodes[n]["J"] for n in net.models() if not net.graph.out_degree(n))
 
 
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
-@given(trees())
-def test_well_ordered_trees_give_the_exhaustive_optimum(tree):
-    net = tree_net(tree, self_children=True)
-    assume(well_ordered(net, J_of(net)))
-    assert best_first(net, J_of(net)).J == exhaustive(net, J_of(net)).J
-
-
-@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
-@given(trees())
-def test_conventional_trees_under_eq45_give_the_best_leaf(tree):
-    net = tree_net(tree, self_children=False)
-    assume(conventional_condition(net, J_of(net)))
-    assert best_first(net, J_of(net)).J == best_leaf(net)
-
+# eqs. (43) and (45) as stated are tested on constructed nets below (ordered_trees): a
+# filter over random trees let 9 of 300 through, nearly all of them trivial
 
 def test_the_condition_is_not_vacuous():
     # a tree violating (43) on which best-first misses the optimum, found by hypothesis
@@ -135,3 +126,100 @@ def test_appendix_example():
     # the paper prints 75 < omega_1^2 < 124: the integers that select m1 are 76..124
     assert a["integer_omega1_squared_that_select_m1"] == (76, 124)
     assert a["right_branch_separation"] == a["dh_star_level2"] == 50.0  # uniform separation
+
+
+def test_appendix_numbers_follow_from_the_space(monkeypatch):
+    """A5 and A6 come from the model values and eq. (48), not typed in: stiffen the
+    two-spring branch to 150 + 150 N/m and Delta-h*(1) = 200, the worst error inside its
+    half is 99, and (A5) becomes 99 < 101 (the level-2 numbers stay)."""
+    import models.spring_mass as sm
+
+    layout = tuple((n, p, dict(s, springs=[150.0, 150.0]) if n == "a1_two_springs" else s)
+                   for n, p, s in sm.A1_LAYOUT)
+    monkeypatch.setattr(sm, "A1_LAYOUT", layout)
+    a = appendix_example()
+    assert a["dh_star_level1"] == 200.0 and a["level1_worst_error"] == 99
+    assert a["A5"] == (99.0, 101.0) and a["branch_selected"] == "a1_one_spring"
+    assert a["A6"] == (24.0, 26.0)
+
+
+def test_eq_47_first_order_change():
+    """Eq. (47)/(53): at the true parameter every error raises J (a minimum), away from
+    it an error toward the truth lowers J."""
+    from search.theory import condition_47, first_order_change
+
+    def J(k):
+        return (k / 1.0 - 100.0) ** 2  # omega^2 misfit of the m1 model
+
+    assert condition_47(J, 100.0, [-5.0, -0.1, 0.1, 5.0])
+    assert first_order_change(J, 100.0, 3.0) == pytest.approx(9.0)
+    assert not condition_47(J, 110.0, [-5.0, 5.0])  # -5 moves toward the truth
+
+
+@st.composite
+def ordered_trees(draw):
+    """Trees of depth 2 or 3 whose separations hold by construction: the models of level
+    k lie about S_k apart (S_k = 50 S_(k+1)), each family at level k+1 spans at most
+    4.4 S_(k+1), so Delta-h*(k) ~ 0.9 S_k > 2 Delta-h-bar(k+1): eqs. (43) and (45) hold.
+    Every example has depth >= 2 (none is a one-level choice); which node is best at each
+    level, the offsets' signs and the jitter are drawn."""
+    depth = draw(st.integers(2, 3))
+    scale = [50.0 ** (depth - k + 1) for k in range(depth + 2)]  # scale[k]: S_k
+    counter = itertools.count()
+
+    def family(level, parent_j):
+        if level > depth:
+            return {}
+        n = draw(st.integers(2, 4))
+        steps = draw(st.permutations(range(1, n + 1)))
+        out = {}
+        for j in steps:
+            sign = draw(st.sampled_from([-1, 1])) if level > 1 else 1
+            jitter = draw(st.floats(0.0, 0.1))
+            value = parent_j + sign * (j + jitter) * scale[level]
+            out[f"m{next(counter)}"] = (value, family(level + 1, value))
+        return out
+
+    return family(1, 10 * scale[1]), depth
+
+
+def _no_backtracking(result):
+    """Each expanded node is a child (or the self copy) of the node expanded before."""
+    expanded = [t for t in result.trace if "expanded" in t]
+    return all(expanded[i + 1]["expanded"] in [c for c, _ in expanded[i]["children"]]
+               for i in range(len(expanded) - 1))
+
+
+@settings(max_examples=150, deadline=None)
+@given(ordered_trees())
+def test_eq43_best_first_with_self_children_never_backtracks(tree_depth):
+    tree, depth = tree_depth
+    net = tree_net(tree, self_children=True)
+    assert depth >= 2 and well_ordered(net, J_of(net))  # never vacuous: no filtering
+    result = best_first(net, J_of(net))
+    assert result.J == exhaustive(net, J_of(net)).J
+    assert _no_backtracking(result) and len(result.path) >= 3  # it went two levels down
+
+
+@settings(max_examples=150, deadline=None)
+@given(ordered_trees())
+def test_eq45_hill_climbing_reaches_the_best_leaf_without_backtracking(tree_depth):
+    tree, depth = tree_depth
+    net = tree_net(tree, self_children=False)
+    assert depth >= 2 and conventional_condition(net, J_of(net))
+    result = hill_climb(net, J_of(net))
+    assert result.J == best_leaf(net) and _no_backtracking(result)
+    assert best_first(net, J_of(net)).J == best_leaf(net)
+
+
+def test_where_eq45_fails_hill_climbing_can_miss_the_best_leaf():
+    """A counterexample exists and is found: a tree violating (45) on which hill-climbing
+    ends on a worse leaf than the best one."""
+    def misleads(tree):
+        net = tree_net(tree, self_children=False)
+        return (not conventional_condition(net, J_of(net))
+                and hill_climb(net, J_of(net)).J > best_leaf(net))
+
+    bad = find(trees(max_depth=2), misleads, settings=settings(max_examples=2000))
+    net = tree_net(bad, self_children=False)
+    assert hill_climb(net, J_of(net)).J > best_leaf(net)

@@ -45,3 +45,27 @@ def test_paper_fig8_json_holds_it_all(capsys):
     assert main(["paper", "fig8", "--json"]) == 0
     data = json.loads(capsys.readouterr().out)
     assert {"configurations", "mass_matrices", "beam"} <= set(data)
+
+
+def test_paper_theory_json_per_node_verdicts_and_bounds(capsys):
+    assert main(["paper", "theory", "--trials", "4", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert [r["structure"] for r in data["rows"]] == [
+        "cantilever", "cantilever_tip_mass", "supported", "supported_added_mass",
+        "clamped_supported"]
+    for r in data["rows"]:
+        assert r["nodes"] and r["levels"]
+        for n in r["nodes"]:  # each verdict is what its numbers say
+            assert n["eq43"] == (n["dh_star"] > n["dh_bar"])
+            assert n["eq45"] == (2 * n["dh_bar"] < n["dh_star"])
+    supported = {r["structure"]: r for r in data["rows"]}["supported"]
+    # the paper's noise breaks (43) on the real net (the cantilever family is wider than
+    # the level-1 separation of the supported beams): shown, not hidden
+    assert supported["eq43_fraction"] < 0.5
+    bounds = {(b["model"], b["parameter"]): b for b in data["parameter_bounds"]}
+    assert set(bounds) == {("cantilever_tip_mass", "added_mass"),
+                           ("supported_added_mass", "added_mass"),
+                           ("supported_added_mass", "mass_position_fraction")}
+    for b in bounds.values():
+        assert 0 < b["delta_b"] and b["eq47_holds"]
+    assert "sufficient, not necessary" in data["discussion"] or "fails" in data["discussion"]
