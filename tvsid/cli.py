@@ -104,13 +104,9 @@ def _paper(args):
     if args.item == "fig8":
         result, text = paper.fig8(), paper.format_fig8
     elif args.item == "fig10":
-        result, text = paper.fig10(trials=args.trials or 10), paper.format_fig10
+        result, text = paper.fig10(trials=args.trials or 20), paper.format_fig10
         plot = paper.plot_fig10(result, args.plot or "tvsid-paper")
         print(f"tvsid paper fig10: bar chart written to {plot}", file=sys.stderr)
-        if args.json:
-            result = {"rows": [{k: r[k] for k in ("structure", "ef_model_and_parameter_id",
-                                                  "ef_parameter_id_only")}
-                               for r in result["rows"]]}
     elif args.item == "theory":
         result, text = paper.theory(trials=args.trials or 20), paper.format_theory
     else:

@@ -105,17 +105,19 @@ def format_demo(result):
     out = ["tvsid demo: the paper's beam changing over time (Fig. 7 space, exact transfer-matrix",
            f"responses with {result['noise_percent']:g}% noise, a new measurement every epoch)", "",
            f"{'ep':>2} {'true configuration':<34} {'identified model':<22} {'J':>7} {'C':>2} "
-           f"{'search':>6} {'EF':>9} {'s':>5}"]
+           f"{'search':>6} {'f err':>6} {'EF':>9} {'s':>5}"]
     for r in result["timeline"]:
         name = r["model"] + ("" if r["exact"] else " *")
         if r.get("gap") and r["gap"]["effect"] not in ("none", "unexplained"):
             name += " +" + r["gap"]["effect"].split("_")[0]
         out.append(f"{r['epoch']:>2} {r['truth']:<34} {name:<22} {r['J']:>7.4f} "
                    f"{r['evaluations']:>2} {'yes' if r['searched'] else 'kept':>6} "
-                   f"{r['EF']:>9.3g} {r['seconds']:>5.2f}")
+                   f"{100 * r['frequency_error']:>5.1f}% {r['EF']:>9.3g} {r['seconds']:>5.2f}")
     out += ["", "* best, not exact: the structure lies outside the model space (J above the "
             "threshold);", "  '+support': the gap diagnosis grew it by a support spring, "
-            "used as the a priori model"]
+            "used as the a priori model", "f err: the identified matrices' largest frequency "
+            "error against the truth (read this); EF: eq. (62), the paper's measure, ruled "
+            "by the tiniest matrix entries"]
     for r in result["timeline"]:
         g = r.get("gap")
         if g and g["effect"] not in ("none", "unexplained"):

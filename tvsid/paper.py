@@ -372,14 +372,29 @@ def format_theory(result):
     return "\n".join(out)
 
 
-FIG10_STRUCTURES = ("cantilever_tip_mass", "supported", "clamped_supported", OUTSIDE)
+FIG10_STRUCTURES = (*PAPER_MODELS, OUTSIDE)
+MEASURES = ("EF", "M_error", "K_error", "frequency_error", "mac_min")
 
 
-def fig10(trials=10, noise_percent=10.0, seed=0):
+def _spread(values):
+    v = np.asarray(values, dtype=float)
+    return {"mean": float(v.mean()), "std": float(v.std(ddof=1)) if v.size > 1 else 0.0,
+            "median": float(np.median(v)), "min": float(v.min()), "max": float(v.max())}
+
+
+def fig10(trials=20, noise_percent=10.0, seed=0):
     """Fig. 10: EF (eq. 62, M and K) with model ID + parameter ID against parameter ID
-    alone from the a priori plain cantilever, on identical inputs: each true structure's
-    exact (transfer-matrix) response with ``noise_percent`` noise, ``trials`` seeds.
-    Returns the mean and median EF of both per structure."""
+    alone from the a priori plain cantilever, on identical inputs.
+
+    Each of the five structures of Fig. 7 and ClSpring (outside the space) at its
+    prototype values (the paper's setup), its exact transfer-matrix response with
+    ``noise_percent`` noise, ``trials`` seeds.  Per structure the mean, spread, median and
+    range of both EFs and of the other error measures of :func:`tvsid.pipeline.errors`
+    (relative Frobenius errors of M and K, the identified model's frequency and MAC
+    errors: the ones to read; EF is kept for the paper's comparison).  For ClSpring,
+    model + parameter ID also without the gap diagnosis: the paper's method alone, so the
+    gain of the project's diagnosis is shown apart.
+    """
     from models.transfer import transfer_modal_data
 
     from .pipeline import identify, parameter_only
@@ -391,33 +406,64 @@ def fig10(trials=10, noise_percent=10.0, seed=0):
     for name in FIG10_STRUCTURES:
         truth = kb[name].get("beam")
         exact = transfer_modal_data(truth, 5, x, source=f"{name} (transfer matrices)")
-        both, alone, models = [], [], {}
+        runs = {"model_and_parameter_id": [], "parameter_id_only": []}
+        if name == OUTSIDE:
+            runs["model_and_parameter_id_without_gap"] = []
+        models, effects = {}, {}
         for t in range(trials):
             measured = corrupt(exact, noise_percent, seed=seed + t)
-            res = identify(measured, truth=truth, noise_freq=noise_percent / 100,
-                           noise_shape=noise_percent / 100)
+            noise = {"noise_freq": noise_percent / 100, "noise_shape": noise_percent / 100}
+            res = identify(measured, truth=truth, **noise)
             models[res["model"]] = models.get(res["model"], 0) + 1
-            both.append(res["parameters"]["EF"])
-            alone.append(parameter_only(measured, initial, truth=truth)["EF"])
-        rows.append({"structure": name, "ef_model_and_parameter_id": float(np.mean(both)),
-                     "ef_parameter_id_only": float(np.mean(alone)),
-                     "median_model_and_parameter_id": float(np.median(both)),
-                     "median_parameter_id_only": float(np.median(alone)),
-                     "identified_models": models})
+            effect = res["gap"]["effect"] if res["gap"] else "not diagnosed (exact)"
+            effects[effect] = effects.get(effect, 0) + 1
+            runs["model_and_parameter_id"].append(res["parameters"])
+            runs["parameter_id_only"].append(parameter_only(measured, initial, truth=truth))
+            if name == OUTSIDE:
+                runs["model_and_parameter_id_without_gap"].append(
+                    identify(measured, truth=truth, diagnose_gap=False, **noise)["parameters"])
+        row = {"structure": name, "identified_models": models, "gap_effects": effects}
+        for key, outs in runs.items():
+            row[key] = {m: _spread([o[m] for o in outs]) for m in MEASURES}
+        # the keys of earlier versions: the mean and median EF of both
+        row["ef_model_and_parameter_id"] = row["model_and_parameter_id"]["EF"]["mean"]
+        row["ef_parameter_id_only"] = row["parameter_id_only"]["EF"]["mean"]
+        row["median_model_and_parameter_id"] = row["model_and_parameter_id"]["EF"]["median"]
+        row["median_parameter_id_only"] = row["parameter_id_only"]["EF"]["median"]
+        rows.append(row)
     return {"rows": rows, "trials": trials, "noise_percent": noise_percent,
-            "initial_model": "cantilever"}
+            "initial_model": "cantilever",
+            "truth": "each model at its prototype values (the paper's setup), exact "
+                     "transfer-matrix response",
+            "read": "frequency_error and mac_min first: the response the identified matrices "
+                    "give.  M_error, K_error (relative Frobenius, condensed matrices) weigh "
+                    "entries by size but, like EF, miss a soft spring beside stiff entries "
+                    "(ClSpring: K off 0.4%, frequencies 56%); EF (eq. 62), the paper's "
+                    "measure, is ruled by the tiniest entries"}
 
 
 def format_fig10(result):
-    out = [f"Fig. 10: EF (eq. 62) over M and K, mean of {result['trials']} trials with "
-           f"{result['noise_percent']:g}% noise; initial model: the plain cantilever", "",
-           f"{'structure':<26} {'model + parameter ID':>21} {'parameter ID only':>18} "
-           f"{'ratio':>8}  models identified"]
+    out = [f"Fig. 10: {result['trials']} trials per structure with "
+           f"{result['noise_percent']:g}% noise; initial model: the plain cantilever; "
+           f"truth: {result['truth']}", f"read: {result['read']}", "",
+           f"{'structure':<26} {'run':<22} {'EF mean +- std':>22} {'median':>10} "
+           f"{'M err':>7} {'K err':>7} {'f err':>7} {'MAC min':>8}"]
+    labels = {"model_and_parameter_id": "model + parameter ID",
+              "model_and_parameter_id_without_gap": "  ... without gap step",
+              "parameter_id_only": "parameter ID only"}
     for r in result["rows"]:
-        ratio = r["ef_parameter_id_only"] / max(r["ef_model_and_parameter_id"], 1e-300)
+        for key, label in labels.items():
+            if key not in r:
+                continue
+            m = r[key]
+            ef_ = m["EF"]
+            out.append(f"{r['structure']:<26} {label:<22} {ef_['mean']:>11.4g} +- "
+                       f"{ef_['std']:<8.3g} {ef_['median']:>10.4g} "
+                       f"{m['M_error']['mean']:>7.3f} {m['K_error']['mean']:>7.3f} "
+                       f"{m['frequency_error']['mean']:>7.3f} {m['mac_min']['mean']:>8.4f}")
         ids = ", ".join(f"{k} {v}" for k, v in r["identified_models"].items())
-        out.append(f"{r['structure']:<26} {r['ef_model_and_parameter_id']:>21.4g} "
-                   f"{r['ef_parameter_id_only']:>18.4g} {ratio:>8.3g}  {ids}")
+        gaps = ", ".join(f"{k} {v}" for k, v in r["gap_effects"].items())
+        out.append(f"{'':<26} identified: {ids}; gap diagnosis: {gaps}")
     return "\n".join(out)
 
 

@@ -25,23 +25,23 @@ __all__ = ["PENALTY", "apriori_beam", "common_fe", "identify", "parameter_only"]
 PENALTY = 1e3
 
 
-def _nodes(beam, positions, *, max_elements=40, min_elements=10):
-    """Nodes at every sensor and every feature of ``beam`` (segment ends, attachments):
-    the coarsest uniform mesh of at least ``min_elements`` that has a node at each (21
-    elements for the paper's sensors at multiples of L/21), else those points and the
-    midpoints between them.  Uniform elements keep the entries that cancel between equal
-    neighbours exactly zero, so EF never divides by round-off.  (A diagnosed local
-    stiffness loss is a segment: without nodes at its ends the a priori model could not
-    be assembled.)"""
-    L = beam.length
-    features = [a.position for a in beam.attachments]
-    features += [x for sg in beam.segments for x in (sg.start, sg.end)]
-    points = np.concatenate([np.asarray(positions, dtype=float), features])
+def _nodes(beams, positions, *, max_elements=40, min_elements=10):
+    """Nodes at every sensor and at the segment ends of each of ``beams`` (attachments may
+    sit inside elements: the assembly puts them there through the shape functions, so
+    models with masses in different places still share one set of DOFs): the coarsest
+    uniform mesh of at least ``min_elements`` that has a node at each (21 elements for the
+    paper's sensors at multiples of L/21), else those points and the midpoints between
+    them.  Uniform elements keep the entries that cancel between equal neighbours exactly
+    zero, so EF never divides by round-off.  (A diagnosed local stiffness loss is a
+    segment: without nodes at its ends the a priori model could not be assembled.)"""
+    L = beams[0].length
+    ends = [x for b in beams for sg in b.segments for x in (sg.start, sg.end)]
+    points = np.concatenate([np.asarray(positions, dtype=float), ends])
     x = points / L
     for n in range(min_elements, max_elements + 1):
         if np.all(abs(x * n - np.round(x * n)) < 1e-3):
             nodes = np.linspace(0.0, L, n + 1)
-            for p in features:  # exactly on the feature (a segment must end at a node)
+            for p in ends:  # exactly on the segment's end
                 nodes[int(np.argmin(abs(nodes - p)))] = p
             return nodes
     x = np.unique(np.concatenate([[0.0, L], points]))
@@ -77,9 +77,11 @@ def physical_basis(fe, beam):
     return {"K": K, "M": M} if M else {"K": K}
 
 
-def common_fe(beam, positions):
-    """(FEModel, indices of the measured deflection DOFs) on the common DOF set."""
-    nodes = _nodes(beam, positions)
+def common_fe(beam, positions, *, also=(), nodes=None):
+    """(FEModel, indices of the measured deflection DOFs) on the common DOF set; the
+    segment ends of the beams ``also`` (a truth to compare with) are nodes too, or the
+    ``nodes`` given are used (another model's, to compare with it entry by entry)."""
+    nodes = _nodes([beam, *also], positions) if nodes is None else nodes
     plain = assemble(beam.bare().with_ends("free", "free"), nodes=nodes)
     kt = PENALTY * np.max(np.diag(plain.K)[0::2])
     kr = PENALTY * np.max(np.diag(plain.K)[1::2])
@@ -104,11 +106,11 @@ def apriori_beam(frame, added_mass=None):
     return replace(beam, attachments=others).with_mass(float(where), float(added_mass["mass"]))
 
 
-def _paramid(measured, beam, identifier):
+def _paramid(measured, beam, identifier, also=()):
     if measured.shapes is None or measured.positions is None:
-        raise ParamIdError(f"{measured.source}: parameter identification needs mode shapes at "
-                         f"known positions")
-    fe, dofs = common_fe(beam, measured.positions)
+        raise ParamIdError(f"{measured.source}: parameter identification needs mode shapes "
+                           f"at known positions")
+    fe, dofs = common_fe(beam, measured.positions, also=also)
     basis = physical_basis(fe, beam)
     if identifier is None:
         identifier = EquationError(fix="none" if "M" in basis else "mass",
@@ -129,36 +131,62 @@ ESTIMATE_WEIGHT = 0.1
 def parameter_only(measured, beam, *, truth=None, identifier=None):
     """Parameter ID alone from the a priori ``beam`` (held fixed in form).
 
-    Returns ``{"M", "K", "apriori": FEModel, "residual", "EF"}`` (EF when ``truth``, a
-    Beam, is given: eq. 62 over M and K on the common DOFs).
+    Returns ``{"M", "K", "apriori": FEModel, "residual", "parameters"}`` and, when
+    ``truth`` (a Beam) is given, the error measures of :func:`errors` (the truth's segment
+    ends are then nodes of the common mesh too).
     """
-    fe, est = _paramid(measured, beam, identifier)
+    fe, est = _paramid(measured, beam, identifier, also=() if truth is None else (truth,))
     out = {"M": est.M_, "K": est.K_, "apriori": fe, "residual": est.residual_,
            "parameters": dict(est.parameters_)}
     if truth is not None:
-        out.update(errors(truth, measured.positions, fe, est.M_, est.K_))
+        out.update(errors(truth, measured.positions, fe, est.M_, est.K_,
+                          n_modes=measured.n_modes))
     return out
 
 
-def errors(truth, positions, apriori, M, K):
-    """EF (eq. 62) of identified (M, K) against the true structure's FE on the common DOFs.
+def _relative(true, identified):
+    """||identified - true||_F / ||true||_F."""
+    return float(np.linalg.norm(identified - true) / np.linalg.norm(true))
 
-    ``EF``: on the matrices Guyan-condensed onto the deflections at the sensors past the
-    left end (for the paper's sensors: the 5-DOF models of Fig. 8), where a support's
-    spring or a point mass is a sizeable entry.  ``EF_full``: on all DOFs (where a soft
-    spring hides beside the large element entries).  ``EF_apriori``: the a priori model's.
+
+def errors(truth, positions, apriori, M, K, *, n_modes=5):
+    """How far the identified (M, K) are from the true structure's FE, on the a priori
+    model's own DOFs (the truth is assembled on its nodes).
+
+    Read first the modal errors ``frequency_error`` (largest relative error of the first
+    ``n_modes`` frequencies of the identified model against the truth's) and ``mac_min``
+    (smallest MAC of their shapes, paired by MAC): the response the matrices give.  Then
+    ``M_error`` / ``K_error``: relative Frobenius errors of the condensed matrices below
+    (on all DOFs the supports' penalty springs would hide every other entry); they weigh
+    entries by size, and like EF miss a soft spring beside stiff element entries (a 100
+    N/m tip spring missing: K off 0.4%, the first frequency 56%).  ``EF`` is eq. (62)
+    for the paper's comparison: on the matrices Guyan-condensed onto the deflections at
+    the sensors past the left end (the 5-DOF models of Fig. 8), where it is a sum of
+    squared *relative* entry errors and so is ruled by the tiniest entries (a supported
+    beam's mass at mid-span gave EF ~ 59, 93% of it one off-diagonal mass entry 0.35% of
+    the diagonal that crosses zero at 0.502 L).
+    ``EF_full``: eq. (62) on all DOFs; ``EF_apriori``: the a priori model's EF.
     """
-    true_fe, dofs = common_fe(truth, positions)
+    from models.modal import modal_analysis, pair_modes
+
+    true_fe, dofs = common_fe(truth, positions, nodes=apriori.nodes)
     master = dofs[np.asarray(positions) > 1e-9 * truth.length]
     Mt, Kt = guyan(true_fe.M, true_fe.K, master)
-    return {"EF": ef([Mt, Kt], list(guyan(M, K, master))),
+    Mc, Kc = guyan(M, K, master)
+    f_true, phi_true = modal_analysis(true_fe.K, true_fe.M, n_modes)
+    f_id, phi_id = modal_analysis(K, M, n_modes + 2)
+    pairs = pair_modes(phi_true, phi_id)  # by MAC, not by index
+    return {"EF": ef([Mt, Kt], [Mc, Kc]),
             "EF_apriori": ef([Mt, Kt], list(guyan(apriori.M, apriori.K, master))),
-            "EF_full": ef([true_fe.M, true_fe.K], [M, K])}
+            "EF_full": ef([true_fe.M, true_fe.K], [M, K]),
+            "M_error": _relative(Mt, Mc), "K_error": _relative(Kt, Kc),
+            "frequency_error": float(max(abs(f_id[j] / f_true[i] - 1) for i, j, _ in pairs)),
+            "mac_min": float(min(m for _, _, m in pairs))}
 
 
 def identify(measured, space="beam", *, strategy="best-first", threshold=DEFAULT_THRESHOLD,
              truth=None, previous=None, kb=None, identifier=None, noise_freq=0.005,
-             noise_shape=0.05, executor=None):
+             noise_shape=0.05, executor=None, diagnose_gap=True):
     """Model ID then parameter ID of one measurement.
 
     ``executor`` (a concurrent.futures Executor) evaluates search children and fits the
@@ -171,12 +199,14 @@ def identify(measured, space="beam", *, strategy="best-first", threshold=DEFAULT
     parameter ID.  Returns the model identification of
     :func:`tvsid.identify.identify_model` with ``gap`` (the diagnosis, or None) and
     ``parameters`` (M, K identified; ``EF`` against ``truth`` when given).
+    ``diagnose_gap=False`` leaves the diagnosis out (the paper's method alone).
     """
     model = identify_model(measured, space, strategy=strategy, threshold=threshold,
                            previous=previous, kb=kb, executor=executor)
     beam = apriori_beam(model["result"].frame, model["added_mass"])
     gap = None
-    if not model["exact"] and measured.shapes is not None and measured.n_modes >= 3:
+    if (diagnose_gap and not model["exact"] and measured.shapes is not None
+            and measured.n_modes >= 3):
         found = diagnose(beam, measured, noise_freq=noise_freq, noise_shape=noise_shape,
                          executor=executor)
         gap = found.to_dict()

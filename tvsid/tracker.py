@@ -341,6 +341,9 @@ class Tracker:
         record = {"epoch": len(self.records) + 1, "time": time_s, "file": file, **out,
                   "parameters": {k: float(v) for k, v in params["parameters"].items()},
                   "EF": params.get("EF"), "seconds": time.perf_counter() - t0}
+        for key in ("M_error", "K_error", "frequency_error", "mac_min"):  # against a truth
+            if key in params:
+                record[key] = params[key]
         if source is not None:
             record["source"] = source
         if truth is not None:

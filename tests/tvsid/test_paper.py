@@ -69,3 +69,25 @@ def test_paper_theory_json_per_node_verdicts_and_bounds(capsys):
     for b in bounds.values():
         assert 0 < b["delta_b"] and b["eq47_holds"]
     assert "sufficient, not necessary" in data["discussion"] or "fails" in data["discussion"]
+
+
+def test_paper_fig10_json_has_every_structure_with_spread(capsys, tmp_path):
+    assert main(["paper", "fig10", "--trials", "2", "--json", "--plot", str(tmp_path)]) == 0
+    data = json.loads(capsys.readouterr().out)
+    rows = {r["structure"]: r for r in data["rows"]}
+    assert set(rows) == {"cantilever", "cantilever_tip_mass", "supported",
+                         "supported_added_mass", "clamped_supported",
+                         "clamped_spring_supported"}
+    for r in rows.values():
+        for run in ("model_and_parameter_id", "parameter_id_only"):
+            for m in ("EF", "M_error", "K_error", "frequency_error", "mac_min"):
+                assert {"mean", "std", "median", "min", "max"} <= set(r[run][m])
+    cl = rows["clamped_spring_supported"]  # outside the space: the gap step's own gain
+    assert cl["gap_effects"] == {"support_flexibility": 2}
+    assert (cl["model_and_parameter_id"]["frequency_error"]["mean"] < 0.1
+            < cl["model_and_parameter_id_without_gap"]["frequency_error"]["mean"])
+    # model ID pays off where the a priori cantilever is the wrong form
+    for name in ("supported", "clamped_supported", "cantilever_tip_mass"):
+        assert (rows[name]["model_and_parameter_id"]["frequency_error"]["mean"]
+                < 0.1 < rows[name]["parameter_id_only"]["frequency_error"]["mean"])
+    assert "frequency_error" in data["read"] and (tmp_path / "fig10.png").exists()
