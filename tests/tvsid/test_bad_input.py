@@ -14,17 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tests.tvsid.test_gap_cli import SPEC as BEAM_TOML  # one valid beam spec for both
 from tvsid.cli import main
-
-BEAM_TOML = """[beam]
-length = 1.2
-width = 0.019
-height = 0.0048
-youngs_modulus = 69e9
-density = 2710
-left = "clamped"
-right = "free"
-"""
 
 
 def _beam_with(**changes):

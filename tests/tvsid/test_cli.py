@@ -133,9 +133,9 @@ def test_paper_search_json(capsys):
 def test_paper_fig10_json(tmp_path, capsys):
     assert main(["paper", "fig10", "--trials", "1", "--json", "--plot", str(tmp_path)]) == 0
     data = json.loads(capsys.readouterr().out)
-    assert [set(r) for r in data["rows"]] == [
-        {"structure", "ef_model_and_parameter_id", "ef_parameter_id_only"}] * 4
-    assert (tmp_path / "fig10.png").exists()
+    old = {"structure", "ef_model_and_parameter_id", "ef_parameter_id_only"}
+    assert len(data["rows"]) == 6 and all(old <= set(r) for r in data["rows"])
+    assert (tmp_path / "fig10.png").exists()  # the full rows: tests/tvsid/test_paper.py
 
 
 @pytest.fixture(scope="module")
