@@ -88,6 +88,10 @@ def diagnose(nominal, measured, *, holdout=None, noise_freq=0.005, noise_shape=0
     if effects is not None and not set(effects) <= known:
         raise DiagnosisError(f"unknown effects {sorted(set(effects) - known)}; expected some of "
                          f"{sorted(known)}")
+    for name, value in (("noise_freq", noise_freq), ("noise_shape", noise_shape)):
+        if not (math.isfinite(value) and value > 0):
+            raise DiagnosisError(f"{name} must be a positive finite fraction (the gap is "
+                                 f"measured in units of the noise), got {value!r}")
     n = measured.n_modes
     if n < 3:
         raise DiagnosisError(f"{measured.source}: the gap diagnosis needs at least three modes, "

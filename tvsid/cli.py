@@ -365,7 +365,7 @@ def _dask_args(parser):
 
 def _noise_args(parser):
     """The stated measurement noise, which the gap diagnosis measures gaps against."""
-    parser.add_argument("--noise-freq", type=_nonnegative, default=0.005,
+    parser.add_argument("--noise-freq", type=_positive, default=0.005,
                         help="relative frequency noise of the measurement (default 0.005)")
     parser.add_argument("--noise-shape", type=_positive, default=0.05,
                         help="relative mode-shape noise (default 0.05)")

@@ -52,21 +52,16 @@ def _identity(header):
 
 
 def _lines(path):
-    """(line number, bytes) of the file, and the byte length of its complete lines."""
-    raw = Path(path).read_bytes()
-    out, good = [], 0
-    for n, line in enumerate(raw.splitlines(keepends=True), 1):
-        out.append((n, line))
-        if line.endswith(b"\n"):
-            good += len(line)
-    return out, good, len(raw)
+    """(line number, bytes) of the file's lines, and the byte length of its complete ones."""
+    lines = list(enumerate(Path(path).read_bytes().splitlines(keepends=True), 1))
+    return lines, sum(len(line) for _, line in lines if line.endswith(b"\n"))
 
 
 def _parse_journal(path):
     """(header, epoch records, byte length of the complete part) of a tvsid journal;
     JournalError naming the line for anything else.  A last line without its newline
     (torn by a kill mid-write) is left out of the complete part."""
-    lines, good, size = _lines(path)
+    lines, good = _lines(path)
     if not lines:
         raise JournalError(f"{path}: empty file, not a tvsid journal (it is left as it is)")
     records = []
@@ -111,12 +106,11 @@ def _check_record(rec, path, n):
     added = rec.get("added_mass")
     if added is None:
         return
-    ok = isinstance(added, dict) and all(
-        not isinstance(added.get(k), bool) and isinstance(added.get(k), int | float)
-        for k in ("mass",)) and (added.get("position") is None or (
-            not isinstance(added["position"], bool)
-            and isinstance(added["position"], int | float)))
-    if not ok:
+    def number(x):
+        return isinstance(x, int | float) and not isinstance(x, bool)
+
+    if not (isinstance(added, dict) and number(added.get("mass"))
+            and (added.get("position") is None or number(added["position"]))):
         raise JournalError(f"{path}: line {n}: epoch {rec['epoch']}: added_mass must be "
                            f'{{"mass": kg, "position": m or null}}, got {json.dumps(added)}')
 

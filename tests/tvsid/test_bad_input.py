@@ -194,6 +194,8 @@ CASES = [
      r"holdout.*9"),
     ("gap: zero shape noise", GAP + ["{good}/modes.json", "--noise-shape", "0"], {},
      r"--noise-shape"),
+    ("gap: zero frequency noise", GAP + ["{good}/modes.json", "--noise-freq", "0"], {},
+     r"--noise-freq.*> 0.*'0'"),
     ("gap: measured outside", GAP + ["m.json"], {"m.json": _modes_json(
         positions=[0.0, 0.6, 2.0])}, r"m\.json.*outside the beam"),
     ("gap: plot into a file", GAP + ["{good}/modes.json", "--plot", "p"], {"p": "a file"},
