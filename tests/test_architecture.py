@@ -33,3 +33,18 @@ def test_frames_is_pure_python():
     # DESIGN.md: the frame runtime knows nothing of structures and needs no numpy
     code = "import sys, frames; sys.exit('numpy' in sys.modules)"
     assert subprocess.run([sys.executable, "-c", code], cwd=ROOT).returncode == 0
+
+
+def test_no_library_module_switches_the_matplotlib_backend():
+    """matplotlib.use() in library code takes a notebook user's inline plots away: pictures
+    are Figure objects of their own (tvsid.figures)."""
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).parents[1]
+    switch = re.compile(r"matplotlib\.use\(|import matplotlib\.pyplot|from matplotlib "
+                        r"import pyplot")
+    offenders = [str(p.relative_to(root)) for pkg in
+                 ("frames", "models", "search", "paramid", "gap", "tvsid")
+                 for p in (root / pkg).rglob("*.py") if switch.search(p.read_text())]
+    assert offenders == []

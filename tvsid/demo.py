@@ -73,15 +73,13 @@ def run_demo(*, plots=None, seed=0, journal=None):
 
 def plot_timeline(timeline, folder):
     """J per epoch (searched or kept) and EF per epoch, as PNG files in ``folder``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .figures import new_figure, save_figure
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     epochs = [r["epoch"] for r in timeline]
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    fig = new_figure(figsize=(9, 6))
+    (ax1, ax2) = fig.subplots(2, 1, sharex=True)
     for r in timeline:
         ax1.semilogy(r["epoch"], r["J"], "o" if r["searched"] else "s",
                      color="crimson" if r["searched"] else "seagreen")
@@ -96,8 +94,7 @@ def plot_timeline(timeline, folder):
                    fontsize=7, rotation=35, ha="right")
     fig.tight_layout()
     path = folder / "timeline.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path, dpi=120)
     return [path]
 
 

@@ -45,14 +45,12 @@ def format_diagnosis(d):
 
 def plot_diagnosis(d, folder):
     """Per-mode error before/after, the localization along the beam, the ranking."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .figures import new_figure, save_figure
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.6))
+    fig = new_figure(figsize=(13, 3.6))
+    axes = fig.subplots(1, 3)
     modes = [p["mode"] for p in d.where["per_mode"]]
     before = [100 * abs(p["freq_error"]) for p in d.where["per_mode"]]
     after = [100 * abs(t[1]) for t in d.per_mode_after] or before
@@ -88,8 +86,7 @@ def plot_diagnosis(d, folder):
     axes[2].legend(fontsize=7)
     fig.tight_layout()
     path = folder / "gap.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path, dpi=120)
     return path
 
 

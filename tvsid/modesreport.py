@@ -31,10 +31,7 @@ def format_extraction(e):
 
 def plot_extraction(e, folder):
     """Write stabilization.png, frf_fit.png and mode_shapes.png into ``folder``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .figures import new_figure, save_figure
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
@@ -42,7 +39,8 @@ def plot_extraction(e, folder):
     band = (f >= e.band[0]) & (f <= e.band[1])
     m, d = e.modal, e.diagram
 
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig = new_figure(figsize=(8, 4.5))
+    ax = fig.subplots()
     ax2 = ax.twinx()
     ax2.semilogy(f[band], np.sqrt(np.mean(abs(H[:, band]) ** 2, axis=0)), color="0.7", lw=0.8)
     ax2.set_ylabel("rms accelerance (m/s$^2$/N)")
@@ -60,13 +58,13 @@ def plot_extraction(e, folder):
     ax.legend(fontsize=7, loc="upper left")
     ax.set_title("stabilization chart")
     fig.tight_layout()
-    fig.savefig(folder / "stabilization.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, folder / "stabilization.png", dpi=110)
 
     rows = e.frfs.driving_point
     rows = [rows if rows is not None else int(np.argmax(abs(H).sum(axis=1))),
             len(e.frfs.nodes) // 2]
-    fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    fig = new_figure(figsize=(8, 5.5))
+    axes = fig.subplots(2, 1, sharex=True)
     for r in dict.fromkeys(rows):
         lab = f"node {e.frfs.nodes[r]} (x = {e.frfs.positions[r]:.3g} m)"
         axes[0].semilogy(f[band], abs(H[r, band]), lw=0.8, label=f"measured, {lab}")
@@ -78,10 +76,10 @@ def plot_extraction(e, folder):
     axes[1].set_ylabel("phase, unwrapped (deg)")
     axes[1].set_xlabel("frequency (Hz)")
     fig.tight_layout()
-    fig.savefig(folder / "frf_fit.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, folder / "frf_fit.png", dpi=110)
 
-    fig, ax = plt.subplots(figsize=(8, 4))
+    fig = new_figure(figsize=(8, 4))
+    ax = fig.subplots()
     for j in range(m.n_modes):
         ax.plot(m.positions, m.shapes[:, j], "o-", ms=3,
                 label=f"{m.frequencies_hz[j]:.4g} Hz, zeta {100 * m.damping_ratios[j]:.2f}%")
@@ -90,6 +88,5 @@ def plot_extraction(e, folder):
     ax.set_ylabel("normal mode (largest = 1)")
     ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(folder / "mode_shapes.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, folder / "mode_shapes.png", dpi=110)
     return folder

@@ -469,18 +469,16 @@ def format_fig10(result):
 
 def plot_fig10(result, folder):
     """The bar chart of Fig. 10 (log scale) as ``fig10.png`` in ``folder``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     from pathlib import Path
 
-    import matplotlib.pyplot as plt
+    from .figures import new_figure, save_figure
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     rows = result["rows"]
     idx = np.arange(len(rows))
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig = new_figure(figsize=(7, 4))
+    ax = fig.subplots()
     ax.bar(idx - 0.2, [r["ef_model_and_parameter_id"] for r in rows], 0.4,
            label="model ID + parameter ID")
     ax.bar(idx + 0.2, [r["ef_parameter_id_only"] for r in rows], 0.4,
@@ -492,6 +490,5 @@ def plot_fig10(result, folder):
     ax.legend()
     fig.tight_layout()
     path = folder / "fig10.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save_figure(fig, path, dpi=120)
     return path
