@@ -51,7 +51,6 @@ class Effect:
     apply: object  # (beam, values) -> Beam
     theory: str = "euler"
     located: bool = False  # the parameters include a position along the beam
-    start: object = None  # beam -> initial values (default: geometric/arithmetic mid)
 
     @property
     def label(self):
@@ -101,14 +100,13 @@ EFFECTS = (
            lambda b, v: b.with_mass(v[0], v[1]), located=True),
     Effect("stiffness_scale", "stiffness", "", ("factor on EI",),
            lambda b: [(0.5, 2.0)], (False,),
-           lambda b, v: b.with_segment(0.0, b.length, stiffness_factor=v[0]),
-           start=lambda b: [1.0]),
+           lambda b, v: b.with_segment(0.0, b.length, stiffness_factor=v[0])),
     Effect("local_stiffness_loss", "stiffness", "", ("position (m)", "factor on EI"),
            lambda b: [(0.0, b.length), (0.05, 1.0)], (False, False), _local_loss,
-           located=True, start=lambda b: [0.5 * b.length, 0.7]),
+           located=True),
     Effect("axial_load", "stiffness", "", ("axial load (N, tension +)",),
            lambda b: [(-0.2 * _pcr(b), 50.0 * _pcr(b))], (False,),
-           lambda b, v: b.with_axial_load(v[0]), start=lambda b: [0.0]),
+           lambda b, v: b.with_axial_load(v[0])),
     Effect("shear_deformation", "section theory", "", (), lambda b: [], (),
            lambda b, v: b, theory="timoshenko"),
 )
@@ -160,14 +158,6 @@ class FitResult:
     def to_dict(self):
         return {"effect": self.effect.name, "where": self.effect.where or None,
                 "parameters": self.parameters, "location": self.location, "J": self.train}
-
-
-def _to_unit(effect, bounds, values):
-    out = []
-    for (lo, hi), lg, v in zip(bounds, effect.log, values, strict=True):
-        out.append((math.log(v) - math.log(lo)) / (math.log(hi) - math.log(lo)) if lg
-                   else (v - lo) / (hi - lo))
-    return np.array(out)
 
 
 def _from_unit(effect, bounds, u):

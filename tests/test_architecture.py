@@ -48,3 +48,13 @@ def test_no_library_module_switches_the_matplotlib_backend():
                  ("frames", "models", "search", "paramid", "gap", "tvsid")
                  for p in (root / pkg).rglob("*.py") if switch.search(p.read_text())]
     assert offenders == []
+
+
+def test_the_application_layer_has_public_entry_points():
+    import tvsid
+    from gap import diagnose
+    from tvsid.pipeline import identify
+    from tvsid.tracker import Tracker
+
+    assert tvsid.identify is identify and tvsid.Tracker is Tracker
+    assert tvsid.diagnose is diagnose and set(tvsid.__all__) <= set(dir(tvsid)) | {"__version__"}

@@ -301,7 +301,7 @@ def _frf_args(parser):
 
 def _identify(args):
     from .distributed import executor
-    from .identify import identify_model
+    from .modelid import identify_model
     from .pipeline import identify
 
     measured = _read_measured(args.measured, args)
@@ -475,7 +475,7 @@ def main(argv=None):
     except SystemExit as stop:  # --help, or bad arguments (one line already printed)
         return stop.code
     if getattr(args, "threshold", 0) is None:
-        from .identify import DEFAULT_THRESHOLD
+        from .modelid import DEFAULT_THRESHOLD
 
         args.threshold = DEFAULT_THRESHOLD
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,

@@ -154,7 +154,7 @@ def search_runs(trials=100, noise_percent=10.0, seed=0, strategies=None):
     from search.net import discrimination_net
     from search.objectives import modal_objective
 
-    from .identify import DEFAULT_THRESHOLD, STRATEGIES
+    from .modelid import DEFAULT_THRESHOLD, STRATEGIES
 
     strategies = strategies or list(STRATEGIES)
     kb = beam_space()
@@ -266,7 +266,7 @@ def theory(trials=20, noise_percent=10.0, seed=0):
     from search.strategies import best_first, hill_climb
     from search.theory import family_spreads, separations
 
-    from .identify import DEFAULT_THRESHOLD
+    from .modelid import DEFAULT_THRESHOLD
 
     kb = beam_space()
     net = _beam_net(kb)

@@ -18,7 +18,7 @@ from gap import diagnose
 from models.beam import assemble
 from paramid import EquationError, ParamIdError, ef, guyan
 
-from .identify import DEFAULT_THRESHOLD, identify_model
+from .modelid import DEFAULT_THRESHOLD, identify_model
 
 __all__ = ["PENALTY", "apriori_beam", "common_fe", "identify", "parameter_only"]
 
@@ -197,7 +197,7 @@ def identify(measured, space="beam", *, strategy="best-first", threshold=DEFAULT
     (:func:`gap.diagnose`, with the stated noise) and, when an effect explains it, the
     model is grown by that effect; its FE matrices are the a priori model of the
     parameter ID.  Returns the model identification of
-    :func:`tvsid.identify.identify_model` with ``gap`` (the diagnosis, or None) and
+    :func:`tvsid.modelid.identify_model` with ``gap`` (the diagnosis, or None) and
     ``parameters`` (M, K identified; ``EF`` against ``truth`` when given).
     ``diagnose_gap=False`` leaves the diagnosis out (the paper's method alone).
     """

@@ -26,7 +26,7 @@ from pathlib import Path
 from search.objectives import modal_objective
 
 from .errors import JournalError
-from .identify import DEFAULT_THRESHOLD, describe, fit_sensors, load_space, root_of
+from .modelid import DEFAULT_THRESHOLD, describe, fit_sensors, load_space, root_of
 from .pipeline import apriori_beam, identify, parameter_only
 
 __all__ = ["Journal", "Tracker", "file_identity", "read_journal", "track_files"]

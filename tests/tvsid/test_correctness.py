@@ -16,7 +16,7 @@ from models.modal import ModalData, corrupt
 from models.space import PAPER_BEAM, SENSOR_FRACTIONS
 from models.transfer import transfer_frequencies, transfer_modal_data
 from tvsid.cli import main
-from tvsid.identify import identify_model
+from tvsid.modelid import identify_model
 from tvsid.pipeline import identify
 
 

@@ -18,7 +18,7 @@ from models.modal import corrupt  # noqa: E402
 from models.space import PAPER_BEAM, SENSOR_FRACTIONS  # noqa: E402
 from models.transfer import transfer_modal_data  # noqa: E402
 from tvsid.cli import main  # noqa: E402
-from tvsid.identify import identify_model  # noqa: E402
+from tvsid.modelid import identify_model  # noqa: E402
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning",
                                         "ignore::ResourceWarning")
