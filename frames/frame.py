@@ -137,9 +137,7 @@ class _Reads:
 
 class Reading(threading.local):
     """The demons running now, per thread (a knowledge base holds one): reads made while
-    a demon runs are its dependencies, and only the reads of its own thread.  (The
-    knowledge base's ``_running`` list, shared by all threads, holds every running demon:
-    a read tests it first, so the thread-local lookup costs nothing when none runs.)"""
+    a demon runs are its dependencies, and only the reads of its own thread."""
 
     def __init__(self):
         self.stack = []
@@ -205,7 +203,7 @@ class Frame:
     """
 
     __slots__ = ("name", "kb", "parents", "precedence", "_slots", "_methods", "_children",
-                 "_resolved", "_memo", "_dependents", "_reading", "_running", "__weakref__")
+                 "_resolved", "_memo", "_dependents", "_reading", "__weakref__")
 
     def __init__(self, name, kb):
         self.name = name
@@ -219,23 +217,43 @@ class Frame:
         self._memo = {}  # demon results of *this* frame as receiver
         self._dependents = {}  # slot -> {(frame, slot)} memo entries that read it here
         self._reading = kb._reading  # demons running now, per thread (the KB's)
-        self._running = kb._running  # one entry per demon running in any thread
 
     def __repr__(self):
         isa = " isa " + ", ".join(p.name for p in self.parents) if self.parents else ""
         return f"<Frame {self.name}{isa}>"
 
     # -- reading -----------------------------------------------------------------
+    # ``get`` has two versions: while no demon runs anywhere, a read records nothing and
+    # is a dictionary lookup; while one runs, reads are recorded as its dependencies.  The
+    # class swaps them as the first demon starts and the last one ends (a test per read
+    # cost 20% of a warm read, which is 2x a Python attribute lookup without it)
+    _demons = 0  # demons running now, in any thread and knowledge base
+    _swap = threading.Lock()
+
     def get(self, slot):
         """The slot's value as this frame sees it; :class:`SlotMissing` if none."""
-        if self._running:  # a demon runs somewhere: if in this thread, it depends on this
-            for reads in self._reading.stack:
-                reads.pairs.add((self, slot))
         try:
             return self._resolved[slot]
         except KeyError:
             pass  # resolve outside the handler: no chained KeyError in tracebacks
         return self._find(slot).value
+
+    _get_fast = get
+
+    def _get_recording(self, slot):
+        for reads in self._reading.stack:  # this thread's running demons depend on it
+            reads.pairs.add((self, slot))
+        try:
+            return self._resolved[slot]
+        except KeyError:
+            pass
+        return self._find(slot).value
+
+    @classmethod
+    def _demon_started(cls, delta):
+        with cls._swap:
+            cls._demons += delta
+            cls.get = cls._get_recording if cls._demons else cls._get_fast
 
     def explain(self, slot):
         """Read ``slot`` and say how it resolved (an :class:`Explanation`)."""
@@ -301,7 +319,7 @@ class Frame:
                                  f"needs its own value (cycle {cycle} -> {self.name}.{slot})")
         reads = _Reads(self, slot)
         stack.append(reads)
-        self._running.append(reads)
+        Frame._demon_started(+1)
         try:
             value = demon(self, slot)
         finally:
@@ -309,7 +327,7 @@ class Frame:
                 if stack[i] is reads:
                     del stack[i]
                     break
-            self._running.remove(reads)
+            Frame._demon_started(-1)
         self._memo[slot] = value  # the read acceleration is set by _find, outside wrappers
         reads.pairs.add((self, slot))  # a new value or default here would shadow it
         for frame, read in reads.pairs:

@@ -108,7 +108,6 @@ class KnowledgeBase:
         self._order = order
         self._frames = {}
         self._reading = Reading()  # the demons running now, per thread (frames share it)
-        self._running = []  # every demon running now, in any thread
 
     @property
     def order(self):

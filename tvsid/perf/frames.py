@@ -6,7 +6,8 @@ and their ratio.  Warm: the read is repeated with nothing changed.  Cold: every 
 follows a write at the root (frames: ``put``, which invalidates the memo below; Python:
 ``setattr`` on the root class, which invalidates the type attribute cache).
 
-Target (issue 2): a warm inherited read within 3x of Python's attribute lookup.
+Target (issue 16; issue 2 had 3x): a warm inherited read within 2x of Python's attribute
+lookup.
 
     python benchmarks/frames_bench.py [--json]
 """
@@ -48,8 +49,8 @@ def run(depths=(1, 5, 20), number=200_000):
                      "warm_python_ns": warm_p * 1e9, "warm_ratio": warm_f / warm_p,
                      "cold_frame_ns": cold_f * 1e9, "cold_python_ns": cold_p * 1e9,
                      "cold_ratio": cold_f / cold_p})
-    return {"target": "warm inherited read within 3x of Python attribute lookup",
-            "rows": rows, "met": all(r["warm_ratio"] <= 3.0 for r in rows)}
+    return {"target": "warm inherited read within 2x of Python attribute lookup",
+            "rows": rows, "met": all(r["warm_ratio"] <= 2.0 for r in rows)}
 
 
 def format_result(result):

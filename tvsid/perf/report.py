@@ -46,7 +46,7 @@ def run_report(parts=PARTS, progress=None, workers=2):
         for r in fr["rows"]:
             table.append(_row("frames", f"warm inherited read, depth {r['depth']}",
                               r["warm_frame_ns"], "ns", "Python attribute read, same depth",
-                              r["warm_python_ns"], "ratio <= 3", r["warm_ratio"] <= 3))
+                              r["warm_python_ns"], "ratio <= 2", r["warm_ratio"] <= 2))
         deep = fr["rows"][-1]
         table.append(_row("frames", f"cold read after a root write, depth {deep['depth']}",
                           deep["cold_frame_ns"], "ns", "Python, after setattr on the root",
