@@ -49,9 +49,10 @@ from __future__ import annotations
 import logging
 
 import numpy as np
+import scipy.linalg
 import scipy.sparse as sp
+import scipy.sparse.linalg
 from scipy.optimize import lsq_linear
-from scipy.sparse.linalg import lsqr
 from scipy.sparse.linalg import norm as sparse_norm
 
 from .expansion import informative_dofs, serep
@@ -83,11 +84,18 @@ def check_system(name, A, n=None, *, definite=True):
     if np.abs(A - A.T).max() > 1e-9 * scale:
         raise ParamIdError(f"{name} is not symmetric (largest |A - A^T| = "
                            f"{np.abs(A - A.T).max():.3g})")
+    A = 0.5 * (A + A.T)
     if definite:
-        low = np.linalg.eigvalsh(0.5 * (A + A.T))[0]
-        if low <= -1e-10 * scale:
-            raise ParamIdError(f"{name} is indefinite (smallest eigenvalue {low:.4g})")
-    return 0.5 * (A + A.T)
+        # positive semidefinite to 1e-10 of its scale <=> A + 1e-10 scale I is positive
+        # definite: a Cholesky factorisation says so in n^3/3 (eigvalsh took 10x longer,
+        # half of a 250-DOF identification); the eigenvalue only to report a failure
+        try:
+            scipy.linalg.cholesky(A + 1e-10 * scale * np.eye(A.shape[0]), check_finite=False)
+        except np.linalg.LinAlgError:
+            low = np.linalg.eigvalsh(A)[0]
+            raise ParamIdError(f"{name} is indefinite (smallest eigenvalue {low:.4g})"
+                               ) from None
+    return A
 
 
 def _pattern(A0, keep_sparsity):
@@ -101,21 +109,28 @@ def _pattern(A0, keep_sparsity):
 
 def _design(rows, cols, phi, d, n):
     """Sparse (n*m, p) matrix of the linear map theta -> vec(X phi diag(d)), X symmetric
-    with X[rows[k], cols[k]] = X[cols[k], rows[k]] = theta[k]; row index i*m + j."""
+    with X[rows[k], cols[k]] = X[cols[k], rows[k]] = theta[k]; row index i*m + j.
+
+    Built column by column in CSC form: column k holds phi[cols_k, :] d at rows
+    rows_k*m + j and, off the diagonal, phi[rows_k, :] d at rows cols_k*m + j; with
+    rows_k <= cols_k (the upper triangle) both blocks are sorted, so nothing is sorted or
+    summed (COO to CSR took 40% of a 1000-DOF identification)."""
     m = phi.shape[1]
     p = rows.size
+    if np.any(rows > cols):
+        raise ValueError("the pattern must be the upper triangle (rows <= cols)")
     j = np.arange(m)
-    # entry (i, c) gets phi[c_k, j] d_j from parameter k; (c, i) symmetric counterpart
-    r1 = (rows[:, None] * m + j[None, :]).ravel()
-    v1 = (phi[cols, :] * d[None, :]).ravel()
     off = rows != cols
-    r2 = (cols[off, None] * m + j[None, :]).ravel()
-    v2 = (phi[rows[off], :] * d[None, :]).ravel()
-    k1 = np.repeat(np.arange(p), m)
-    k2 = np.repeat(np.arange(p)[off], m)
-    return sp.csr_matrix((np.concatenate([v1, v2]), (np.concatenate([r1, r2]),
-                                                     np.concatenate([k1, k2]))),
-                         shape=(n * m, p))
+    indptr = np.concatenate([[0], np.cumsum(m * (1 + off))])
+    indices = np.empty(indptr[-1], dtype=np.int64)
+    data = np.empty(indptr[-1], dtype=np.result_type(phi, d))
+    first = indptr[:-1, None] + j[None, :]  # where each column's blocks go
+    second = indptr[:-1][off, None] + m + j[None, :]
+    indices[first] = rows[:, None] * m + j[None, :]
+    data[first] = phi[cols, :] * d[None, :]
+    indices[second] = cols[off, None] * m + j[None, :]
+    data[second] = phi[rows[off], :] * d[None, :]
+    return sp.csc_matrix((data, indices, indptr), shape=(n * m, p))
 
 
 def _symmetric(rows, cols, theta, n):
@@ -178,7 +193,7 @@ class EquationError:
         weight = np.array([float(item[3]) for item in basis])
         big = max(np.abs(start).max(), 1.0)
         scale = np.where(start != 0, np.abs(start), big)
-        D = sp.csr_matrix(np.column_stack([(B @ phi * d[None, :]).reshape(-1) * sc
+        D = sp.csc_matrix(np.column_stack([(B @ phi * d[None, :]).reshape(-1) * sc
                                            for B, sc in zip(mats, scale, strict=True)]))
         rest = A0 - sum(v * B for v, B in zip(start, mats, strict=True))
         trace = np.array([np.trace(B) for B in mats]) * scale
@@ -248,20 +263,20 @@ class EquationError:
                                "fixed or use fix='normalization'")
         for blk in blocks:  # what the parametrisation leaves out stays as it is
             fixed = fixed + blk["rest"] @ phi * blk["d"][None, :]
-        A = sp.hstack([blk["D"] for blk in blocks]).tocsr()
+        A = sp.hstack([blk["D"] for blk in blocks], format="csc")
         b = -np.asarray(fixed).reshape(-1)
         if np.abs(A.data.imag).max(initial=0) > 0 or np.abs(b.imag).max(initial=0) > 0:
-            A = sp.vstack([A.real, A.imag]).tocsr()  # complex modes: both parts must vanish
+            A = sp.vstack([A.real, A.imag], format="csc")  # complex modes: both parts vanish
             b = np.concatenate([b.real, b.imag])
         else:
-            A, b = A.real.tocsr(), b.real
+            A, b = A.real, b.real
         if self.fix == "normalization":  # trace(M) = trace(M0), heavily weighted
             row = np.concatenate([blk["trace"] if blk["name"] == "M" else
                                   np.zeros(blk["x0"].size) for blk in blocks])
             target = np.trace(M0) - np.trace(blocks[-1]["rest"])
             # weighted far above the modal equations (whose right side may be all zero)
             w = self.normalization_weight * sparse_norm(A) / max(np.linalg.norm(row), 1e-300)
-            A = sp.vstack([A, sp.csr_matrix(w * row)]).tocsr()
+            A = sp.vstack([A, sp.csc_matrix(w * row)], format="csc")
             b = np.concatenate([b, [w * target]])
         x0 = np.concatenate([blk["x0"] for blk in blocks])
         weight = np.concatenate([blk["weight"] for blk in blocks])
@@ -276,15 +291,17 @@ class EquationError:
             target = np.concatenate([b, mu * weight * x0]) / norm
             x = lsq_linear(stacked, target, bounds=(0.0, np.inf)).x
         else:
-            # the damping as explicit rows [A; mu I], then unit columns (a Jacobi
-            # preconditioner: the same minimiser, 17x fewer LSQR iterations at 100 DOF,
-            # found by profiling `tvsid bench`)
-            n_x = A.shape[1]
-            stacked = sp.vstack([A / norm, (mu / norm) * sp.eye(n_x)]).tocsc()
-            cols = np.sqrt(np.asarray(stacked.multiply(stacked).sum(axis=0))).ravel()
-            scale = sp.diags(1.0 / np.where(cols > 0, cols, 1.0))
-            z = lsqr(stacked @ scale, np.concatenate([rhs / norm, np.zeros(n_x)]),
-                     atol=1e-14, btol=1e-14, conlim=1e14, iter_lim=20 * n_x)[0]
+            # the normal equations (A^T A + mu^2 I) y = A^T rhs, y = x - x0, with unit
+            # columns (Jacobi scaling) and one sparse LU: the unknowns follow the FE band,
+            # so A^T A is banded and small (1000 DOF: 3000 unknowns, 0.1 s); LSQR took
+            # hundreds of iterations over n x m rows (19 s at 1000 DOF).  The solution
+            # agrees with LSQR's to 1e-9 (tests/paramid), and mu keeps it well posed
+            An = (A / norm).tocsc()
+            col2 = np.asarray(An.multiply(An).sum(axis=0)).ravel() + (mu / norm) ** 2
+            scale = sp.diags(1.0 / np.sqrt(col2))
+            As = An @ scale
+            N = (As.T @ As + sp.diags(scale.diagonal() ** 2 * (mu / norm) ** 2)).tocsc()
+            z = scipy.sparse.linalg.spsolve(N, As.T @ (rhs / norm))
             x = x0 + scale @ z
         out, k = {}, 0
         self.parameters_ = {}

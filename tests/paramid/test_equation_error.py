@@ -159,3 +159,16 @@ def test_bad_options():
         EquationError(fix="everything")
     with pytest.raises(ParamIdError, match="regularization"):
         EquationError(regularization=-1)
+
+
+def test_the_direct_normal_equation_solve_finds_lsqs_minimiser():
+    """The sparse normal equations (one LU) minimise the same regularised residual as an
+    iterative least-squares solve of the same problem (scipy.optimize.least_squares with
+    LSMR, the benchmark's baseline): the same K to 1e-6."""
+    from tvsid.perf.paramid import problem, scipy_baseline
+
+    true, K0, lam, phi = problem(60, seed=3)
+    ours = EquationError(regularization=1e-6).fit(lam, phi, true.M, K0).K_
+    theirs = scipy_baseline(true, K0, lam, phi, regularization=1e-6)
+    assert np.linalg.norm(ours - theirs) <= 1e-6 * np.linalg.norm(theirs)
+    assert np.linalg.norm(ours - true.K) < 1e-3 * np.linalg.norm(true.K - K0)

@@ -7,7 +7,8 @@ known, regularisation 1e-6): paramid's EquationError (sparse design, LSQR) and
 scipy.optimize.least_squares ("trf", the same sparse Jacobian).  Printed: wall time of
 each, their ratio, and EF (eq. 62) of each K.
 
-Target (issue 5): 100 DOF in under 1 s.
+Targets: 100 DOF in under 1 s (issue 5); 1000 DOF in under 1 s (issue 16), with the
+scaling to 1000 (scipy's baseline side by side up to 200 DOF, where it is still quick).
 
     python benchmarks/paramid_bench.py [--json]
 """
@@ -56,28 +57,37 @@ def scipy_baseline(true, K0, lam, phi, regularization=1e-6):
     return K
 
 
-def run(sizes=(10, 50, 100, 200)):
+def run(sizes=(10, 50, 100, 200, 500, 1000), baseline_up_to=200):
     rows = []
     for n in sizes:
         true, K0, lam, phi = problem(n)
         est, t_ours = best_time(lambda: EquationError(regularization=1e-6).fit(
-            lam, phi, true.M, K0), 1)  # noqa: B023 - called at once
-        K_scipy, t_scipy = best_time(lambda: scipy_baseline(true, K0, lam, phi), 1)  # noqa: B023
-        rows.append({"dof": n, "modes": lam.size, "paramid_s": t_ours, "scipy_s": t_scipy,
-                     "ratio": t_ours / t_scipy, "EF_paramid": ef(true.K, est.K_),
-                     "EF_scipy": ef(true.K, K_scipy), "EF_apriori": ef(true.K, K0)})
-    hundred = [r for r in rows if r["dof"] == 100]
-    return {"target": "100 DOF in under 1 s", "rows": rows,
-            "met": bool(hundred) and hundred[0]["paramid_s"] < 1.0}
+            lam, phi, true.M, K0), 3 if n >= 500 else 1)  # noqa: B023 - called at once
+        row = {"dof": n, "modes": lam.size, "paramid_s": t_ours, "scipy_s": None,
+               "ratio": None, "EF_paramid": ef(true.K, est.K_), "EF_scipy": None,
+               "EF_apriori": ef(true.K, K0)}
+        if n <= baseline_up_to:
+            K_scipy, t_scipy = best_time(lambda: scipy_baseline(true, K0, lam, phi),  # noqa: B023
+                                         1)
+            row |= {"scipy_s": t_scipy, "ratio": t_ours / t_scipy,
+                    "EF_scipy": ef(true.K, K_scipy)}
+        rows.append(row)
+    largest = max(rows, key=lambda r: r["dof"])
+    return {"target": f"{largest['dof']} DOF in under 1 s", "rows": rows,
+            "met": largest["paramid_s"] < 1.0}
 
 
 def format_result(result):
     out = [f"{'DOF':>4} {'modes':>5} {'paramid s':>10} {'scipy s':>9} {'ratio':>6} "
            f"{'EF paramid':>11} {'EF scipy':>10} {'EF a priori':>11}"]
+    def opt(x, fmt):
+        return f"{'-':>{int(fmt.split('.')[0])}}" if x is None else format(x, fmt)
+
     for r in result["rows"]:
         out.append(f"{r['dof']:>4} {r['modes']:>5} {r['paramid_s']:>10.4f} "
-                   f"{r['scipy_s']:>9.3f} {r['ratio']:>6.3f} {r['EF_paramid']:>11.3g} "
-                   f"{r['EF_scipy']:>10.3g} {r['EF_apriori']:>11.3g}")
+                   f"{opt(r['scipy_s'], '9.3f')} {opt(r['ratio'], '6.3f')} "
+                   f"{r['EF_paramid']:>11.3g} {opt(r['EF_scipy'], '10.3g')} "
+                   f"{r['EF_apriori']:>11.3g}")
     out.append(f"target: {result['target']}: {'met' if result['met'] else 'MISSED'}")
     return "\n".join(out)
 

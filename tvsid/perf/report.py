@@ -70,11 +70,16 @@ def run_report(parts=PARTS, progress=None, workers=2):
                           "< 50 ms with C = eq. 22", se["met"]))
         scaling["search"] = se
     if "paramid" in parts:
-        pa = timed("paramid", lambda: paramid.run(sizes=(10, 25, 50, 100)))
+        pa = timed("paramid", lambda: paramid.run(sizes=(10, 25, 50, 100, 250, 500, 1000),
+                                                  baseline_up_to=100))
         hundred = [r for r in pa["rows"] if r["dof"] == 100][0]
         table.append(_row("paramid", "equation error, 100 DOF", hundred["paramid_s"], "s",
                           "scipy.optimize.least_squares, same problem", hundred["scipy_s"],
-                          "< 1 s", pa["met"]))
+                          "< 1 s", hundred["paramid_s"] < 1.0))
+        thousand = [r for r in pa["rows"] if r["dof"] == 1000][0]
+        table.append(_row("paramid", "equation error, 1000 DOF (banded)", thousand["paramid_s"],
+                          "s", "the same at 100 DOF", hundred["paramid_s"], "< 1 s",
+                          pa["met"]))
         scaling["paramid"] = pa
     if "gap" in parts:
         ga = timed("gap", gap.run)
