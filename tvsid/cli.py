@@ -80,11 +80,10 @@ def _band(args):
 def _demo(args):
     from .demo import format_demo, run_demo
 
-    _folder_for_output(args.plots, "--plots")
-    result = run_demo(plots=args.plots)
-    print(f"tvsid demo: plots written to {args.plots}", file=sys.stderr)
-    print(json.dumps(result, indent=1, default=str) if args.json else format_demo(result))
-    return 0
+    _folder_for_output(args.plot, "--plot")
+    result = run_demo(plots=args.plot)
+    print(f"tvsid demo: plots written to {args.plot}", file=sys.stderr)
+    return result, format_demo
 
 
 MEASURED = ("modal data (.uff/.unv datasets 15 + 55, or .json), or a UFF file of FRFs "
@@ -111,8 +110,7 @@ def _paper(args):
         result, text = paper.theory(trials=args.trials or 20), paper.format_theory
     else:
         result, text = paper.search_runs(trials=args.trials or 100), paper.format_search
-    print(json.dumps(result, indent=1) if args.json else text(result))
-    return 0
+    return result, text
 
 
 def _gap(args):
@@ -131,8 +129,7 @@ def _gap(args):
     if args.plot:
         path = plot_diagnosis(d, args.plot)
         print(f"tvsid gap: plots written to {path}", file=sys.stderr)
-    print(json.dumps(d.to_dict(), indent=1) if args.json else format_diagnosis(d))
-    return 0
+    return d, format_diagnosis
 
 
 def _gap_bench(args):
@@ -157,8 +154,7 @@ def _gap_bench(args):
             result = run_bench(args.cases, seed=args.seed, executor=ex, parallel="cases",
                                progress=lambda r: bar.update(1))
     bar.close()
-    print(json.dumps(result, indent=1) if args.json else format_bench(result))
-    return 0
+    return result, format_bench
 
 
 def _stream_files(stream):
@@ -242,7 +238,7 @@ def _track(args):
             finally:
                 bar.close()
             flush()
-            return 0
+            return None, None  # printed epoch by epoch
         # several structures: each is one task (concurrent on a cluster)
         bar = tqdm(total=len(streams), desc="tvsid track", unit="structure",
                    file=sys.stderr, disable=None)
@@ -259,7 +255,7 @@ def _track(args):
             bar.update(1)
         bar.close()
         flush()
-    return 0
+    return None, None  # printed structure by structure
 
 
 def _read_measured(path, args):
@@ -285,8 +281,7 @@ def _modes(args):
     if args.out:
         write_modal(e.modal, args.out)
         print(f"tvsid modes: {e.modal.n_modes} modes written to {args.out}", file=sys.stderr)
-    print(json.dumps(e.to_dict(), indent=1) if args.json else format_extraction(e))
-    return 0
+    return e, format_extraction
 
 
 def _frf_args(parser):
@@ -315,29 +310,10 @@ def _identify(args):
             out = identify_model(measured, args.space, strategy=args.strategy,
                                  threshold=args.threshold, executor=ex)
             out["gap"], out["parameters"] = None, None
+    from .identifyreport import format_identification
+
     public = {k: v for k, v in out.items() if k not in ("result", "kb", "apriori_beam")}
-    if args.json:
-        print(json.dumps(public, indent=1))
-        return 0
-    added = out["added_mass"]
-    mass = ("none" if added is None else f"{added['mass']:.4g} kg at "
-            + ("an unknown position" if added["position"] is None
-               else f"{added['position']:.4g} m"))
-    note = "" if out["exact"] else f"  (best, not exact: J above {out['threshold']:g})"
-    print(f"model:       {out['model']}{note}")
-    print(f"boundary:    left {out['boundary']['left']}, right {out['boundary']['right']}")
-    print(f"added mass:  {mass}")
-    print(f"J = {out['J']:.4g} after {out['evaluations']} model evaluations "
-          f"({out['strategy']}); path: {' > '.join(out['path'])}")
-    if out.get("equivalent"):
-        print(f"equivalent:  {', '.join(out['equivalent'])} (the data cannot tell them from "
-              f"{out['model']}: each meets the threshold too)")
-    if out.get("gap"):
-        g = out["gap"]
-        where = "" if g["location"] is None else f" at {g['location']:.4g} m"
-        print(f"gap:         {g['effect']}{where}, held-out gap shrinks "
-              f"{100 * g['shrink_heldout']:.0f}%: the model space lacks this effect")
-    return 0
+    return public, format_identification
 
 
 def _bench(args):
@@ -350,8 +326,7 @@ def _bench(args):
                disable=None)
     report = run_report(parts, progress=lambda name: bar.update(1), workers=args.workers)
     bar.close()
-    print(json.dumps(report, indent=1) if args.json else format_report(report))
-    return 0
+    return report, format_report
 
 
 def _dask_args(parser):
@@ -371,6 +346,116 @@ def _noise_args(parser):
                         help="relative mode-shape noise (default 0.05)")
 
 
+def _json(parser, help="print JSON on stdout (and nothing else there)"):
+    parser.add_argument("--json", action="store_true", help=help)
+
+
+def _space(parser):
+    parser.add_argument("--space", default="beam",
+                        help="'beam' (the paper's Fig. 7 space) or a knowledge-base file")
+
+
+def _threshold(what):
+    def add(parser):
+        parser.add_argument("--threshold", type=_nonnegative, default=None,
+                            help=f"J at or below which {what} (default 0.2)")
+    return add
+
+
+def _plot(help, default=None, *aliases):
+    def add(parser):
+        parser.add_argument("--plot", *aliases, default=default, help=help)
+    return add
+
+
+def _demo_args(parser):
+    _plot("folder the plots are written to (default ./tvsid-demo)", "tvsid-demo",
+          "--plots")(parser)
+
+
+def _paper_args(parser):
+    parser.add_argument("item", choices=list(PAPER),
+                        help="; ".join(f"{k}: {v}" for k, v in PAPER.items()))
+    parser.add_argument("--trials", type=_count, default=None,
+                        help="trials per structure (search: 100, fig10: 20, theory: 20)")
+    _plot("folder for fig10's bar chart (default ./tvsid-paper)")(parser)
+
+
+def _gap_args(parser):
+    parser.add_argument("--beam", required=True, help="nominal beam spec (TOML, SI units)")
+    parser.add_argument("--measured", required=True, help=MEASURED)
+    parser.add_argument("--holdout", type=_count, default=None,
+                        help="held-out modes, the highest (default: a third)")
+    _plot("folder for the pictures")(parser)
+
+
+def _gap_bench_args(parser):
+    parser.add_argument("--cases", type=_count, default=None,
+                        help="a seeded subset of this many cases (default: all)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the noise and the subset")
+
+
+def _track_args(parser):
+    _space(parser)
+    parser.add_argument("--stream", required=True, nargs="+",
+                        help="a measurement file, or a folder of them (sorted by name); "
+                             "several: one structure each, tracked concurrently on Dask")
+    parser.add_argument("--journal", default="tvsid-track.jsonl",
+                        help="JSON Lines journal, one record per epoch (default "
+                             "tvsid-track.jsonl; with several streams, NAME-STREAM.jsonl)")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue after the journal's last complete record")
+    _threshold("the current model is kept")(parser)
+
+
+def _identify_args(parser):
+    _space(parser)
+    parser.add_argument("--measured", required=True, help=MEASURED)
+    parser.add_argument("--strategy", default="best-first",
+                        choices=["best-first", "hill-climb", "exhaustive"])
+    _threshold("a model is taken as exact")(parser)
+
+
+def _modes_args(parser):
+    parser.add_argument("--frf", required=True, nargs="+", metavar="FILE",
+                        help="UFF files of FRFs (datasets 58 or 58b; nodes from dataset 15)")
+    parser.add_argument("--direction", type=int, default=None, choices=[1, 2, 3],
+                        help="the beam's transverse direction (default: the FRFs' one)")
+    parser.add_argument("--out", default=None,
+                        help="write the modes: .uff/.unv (datasets 15 + 55) or .json")
+    _plot("folder for the stabilization chart, FRF fit and mode shapes")(parser)
+
+
+def _bench_args(parser):
+    parser.add_argument("--only", nargs="+", default=None,
+                        choices=["frames", "models", "search", "paramid", "gap",
+                                 "distributed"],
+                        help="run only these parts (default: all)")
+    parser.add_argument("--workers", type=_count, default=2,
+                        help="workers of the local Dask cluster of the distributed part "
+                             "(default 2)")
+
+
+# name: (run, help, argument groups); every command takes --json
+COMMANDS = {
+    "demo": (_demo, "run the paper's scenario end to end with no input", [_demo_args]),
+    "paper": (_paper, "reproduce the paper's tables and figures", [_paper_args]),
+    "gap": (_gap, "diagnose the sim-to-real gap of a nominal beam model",
+            [_gap_args, _frf_args, _noise_args, _dask_args]),
+    "gap-bench": (_gap_bench, "the blind withheld-effect suite of the diagnosis",
+                  [_gap_bench_args, _dask_args]),
+    "track": (_track, "follow a structure through a sequence of measurements",
+              [_track_args, _noise_args, _frf_args, _dask_args,
+               lambda p: _json(p, "one JSON line per epoch on stdout")]),
+    "identify": (_identify, "identify the model of one measurement",
+                 [_identify_args, _frf_args, _noise_args, _dask_args]),
+    "modes": (_modes, "extract modal data from measured FRFs (UFF 58/58b)",
+              [_modes_args, _frf_args]),
+    "bench": (_bench, "the performance report: every benchmark against its baseline in "
+                      "the same run, and the scaling", [_bench_args]),
+}
+
+
 def build_parser():
     parser = _Parser(
         prog="tvsid",
@@ -378,94 +463,26 @@ def build_parser():
                     "best-first search over frames, then parameters by equation error.")
     parser.add_argument("-v", "--verbose", action="store_true", help="log to stderr")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    demo = sub.add_parser("demo", help="run the paper's scenario end to end with no input")
-    demo.add_argument("--json", action="store_true", help="print JSON on stdout")
-    demo.add_argument("--plots", default="tvsid-demo",
-                      help="folder the plots are written to (default ./tvsid-demo)")
-    demo.set_defaults(run=_demo)
-    paper = sub.add_parser("paper", help="reproduce the paper's tables and figures")
-    paper.add_argument("item", choices=list(PAPER),
-                       help="; ".join(f"{k}: {v}" for k, v in PAPER.items()))
-    paper.add_argument("--json", action="store_true", help="print JSON on stdout")
-    paper.set_defaults(run=_paper)
-    paper.add_argument("--trials", type=_count, default=None,
-                       help="trials per structure (search: 100, fig10: 20, theory: 20)")
-    paper.add_argument("--plot", default=None,
-                       help="folder for fig10's bar chart (default ./tvsid-paper)")
-    g = sub.add_parser("gap", help="diagnose the sim-to-real gap of a nominal beam model")
-    g.add_argument("--beam", required=True, help="nominal beam spec (TOML, SI units)")
-    g.add_argument("--measured", required=True, help=MEASURED)
-    _frf_args(g)
-    g.add_argument("--holdout", type=_count, default=None,
-                   help="held-out modes, the highest (default: a third)")
-    _noise_args(g)
-    g.add_argument("--plot", default=None, help="folder for the pictures")
-    g.add_argument("--json", action="store_true", help="print JSON on stdout")
-    _dask_args(g)
-    g.set_defaults(run=_gap)
-    gb = sub.add_parser("gap-bench", help="the blind withheld-effect suite of the diagnosis")
-    gb.add_argument("--cases", type=_count, default=None,
-                    help="a seeded subset of this many cases (default: all)")
-    gb.add_argument("--seed", type=int, default=0, help="seed of the noise and the subset")
-    gb.add_argument("--json", action="store_true", help="print JSON on stdout")
-    _dask_args(gb)
-    gb.set_defaults(run=_gap_bench)
-    track = sub.add_parser("track", help="follow a structure through a sequence of "
-                                         "measurements")
-    track.add_argument("--space", default="beam",
-                       help="'beam' (the paper's Fig. 7 space) or a knowledge-base file")
-    track.add_argument("--stream", required=True, nargs="+",
-                       help="a measurement file, or a folder of them (sorted by name); "
-                            "several: one structure each, tracked concurrently on Dask")
-    track.add_argument("--journal", default="tvsid-track.jsonl",
-                       help="JSON Lines journal, one record per epoch (default "
-                            "tvsid-track.jsonl; with several streams, NAME-STREAM.jsonl)")
-    track.add_argument("--resume", action="store_true",
-                       help="continue after the journal's last complete record")
-    track.add_argument("--threshold", type=_nonnegative, default=None,
-                       help="J at or below which the current model is kept (default 0.2)")
-    _noise_args(track)
-    _frf_args(track)
-    track.add_argument("--json", action="store_true",
-                       help="one JSON line per epoch on stdout")
-    _dask_args(track)
-    track.set_defaults(run=_track)
-    ident = sub.add_parser("identify", help="identify the model of one measurement")
-    ident.add_argument("--space", default="beam",
-                       help="'beam' (the paper's Fig. 7 space) or a knowledge-base file")
-    ident.add_argument("--measured", required=True, help=MEASURED)
-    _frf_args(ident)
-    ident.add_argument("--strategy", default="best-first",
-                       choices=["best-first", "hill-climb", "exhaustive"])
-    ident.add_argument("--threshold", type=_nonnegative, default=None,
-                       help="J at or below which a model is taken as exact (default 0.2)")
-    _noise_args(ident)
-    ident.add_argument("--json", action="store_true", help="print JSON on stdout")
-    _dask_args(ident)
-    ident.set_defaults(run=_identify)
-    modes = sub.add_parser("modes", help="extract modal data from measured FRFs (UFF 58/58b)")
-    modes.add_argument("--frf", required=True, nargs="+", metavar="FILE",
-                       help="UFF files of FRFs (datasets 58 or 58b; nodes from dataset 15)")
-    _frf_args(modes)
-    modes.add_argument("--direction", type=int, default=None, choices=[1, 2, 3],
-                       help="the beam's transverse direction (default: the FRFs' one)")
-    modes.add_argument("--out", default=None,
-                       help="write the modes: .uff/.unv (datasets 15 + 55) or .json")
-    modes.add_argument("--plot", default=None,
-                       help="folder for the stabilization chart, FRF fit and mode shapes")
-    modes.add_argument("--json", action="store_true", help="print JSON on stdout")
-    modes.set_defaults(run=_modes)
-    bench = sub.add_parser("bench", help="the performance report: every benchmark against "
-                                         "its baseline in the same run, and the scaling")
-    bench.add_argument("--only", nargs="+", default=None,
-                       choices=["frames", "models", "search", "paramid", "gap", "distributed"],
-                       help="run only these parts (default: all)")
-    bench.add_argument("--workers", type=_count, default=2,
-                       help="workers of the local Dask cluster of the distributed part "
-                            "(default 2)")
-    bench.add_argument("--json", action="store_true", help="print JSON on stdout")
-    bench.set_defaults(run=_bench)
+    for name, (run, help, groups) in COMMANDS.items():
+        command = sub.add_parser(name, help=help)
+        for group in groups:
+            group(command)
+        if not any(a.dest == "json" for a in command._actions):
+            _json(command)
+        command.set_defaults(run=run)
     return parser
+
+
+def emit(result, formatter, fmt):
+    """Print a command's result on stdout: JSON (``fmt`` "json"; a result object's
+    ``to_dict()``) or the formatter's text.  ``result`` None: printed already."""
+    if result is None:
+        return
+    if fmt == "json":
+        data = result.to_dict() if hasattr(result, "to_dict") else result
+        print(json.dumps(data, indent=1, default=str))
+    else:
+        print(formatter(result))
 
 
 def main(argv=None):
@@ -474,15 +491,13 @@ def main(argv=None):
         args = parser.parse_args(argv)
     except SystemExit as stop:  # --help, or bad arguments (one line already printed)
         return stop.code
-    if getattr(args, "threshold", 0) is None:
-        from .modelid import DEFAULT_THRESHOLD
-
-        args.threshold = DEFAULT_THRESHOLD
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         stream=sys.stderr, format="%(levelname)s %(name)s: %(message)s")
     try:
         _band(args)
-        return args.run(args)
+        result, formatter = args.run(args)
+        emit(result, formatter, "json" if args.json else "text")
+        return 0
     except _input_errors() as exc:  # bad input, never a programming error: one line
         print(f"tvsid {args.command}: {exc}", file=sys.stderr)
         return 2

@@ -168,6 +168,7 @@ def identify_model(measured, space="beam", *, strategy="best-first",
     """
     if strategy not in STRATEGIES:
         raise ValueError(f"unknown strategy {strategy!r}; expected one of {list(STRATEGIES)}")
+    threshold = DEFAULT_THRESHOLD if threshold is None else threshold
     kb = kb if kb is not None else load_space(space)
     root = root_of(kb)
     fit_sensors(root, measured)

@@ -240,6 +240,7 @@ class Tracker:
     def __init__(self, space="beam", *, threshold=DEFAULT_THRESHOLD, strategy="best-first",
                  journal=None, resume=False, noise_freq=0.005, noise_shape=0.05,
                  run=None, executor=None):
+        threshold = DEFAULT_THRESHOLD if threshold is None else threshold
         self.space, self.threshold, self.strategy = space, threshold, strategy
         self.executor = executor
         self.noise = {"noise_freq": noise_freq, "noise_shape": noise_shape}
