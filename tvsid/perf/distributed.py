@@ -5,7 +5,8 @@ paper's cantilever); each model's response is a 400-element Timoshenko FE eigens
 (about 0.1 s), so the work per evaluation dwarfs the cost of shipping it.  Exhaustive and
 best-first search run serially and through the cluster's executor, side by side; both
 must find the same model with the same C.  The overhead is the round trip of an empty
-task on the cluster, and the cluster's start-up time is reported apart.
+task on the cluster, and the cluster's start-up time is reported apart; tasks of a known
+cost, serial against the cluster, give the model cost from which the workers pay.
 
 numpy's LAPACK already runs one eigensolution on every core, while Dask's workers are
 single-threaded (its nanny sets OMP/OPENBLAS threads to 1), so on a 2-core machine the FE
@@ -52,6 +53,38 @@ def _noop(x):
     return x
 
 
+def _busy(seconds, index=0):
+    """A Python-bound task of a given length (a model evaluation that holds the GIL);
+    ``index`` makes each task distinct (Dask would compute equal ones once)."""
+    end = time.perf_counter() + seconds
+    while time.perf_counter() < end:
+        pass
+    return seconds
+
+
+def break_even(ex, durations=(2e-4, 1e-3, 3e-3, 1e-2, 3e-2), total=0.5):
+    """Speed-up of tasks of each duration (s) through executor ``ex`` against serial,
+    about ``total`` s of work each; and the duration where the speed-up crosses 1
+    (interpolated in log duration), the model cost from which the cluster pays."""
+    rows = []
+    for d in durations:
+        n = max(8, int(total / d))
+        _, t_serial = best_time(lambda d=d, n=n: [_busy(d, i) for i in range(n)], 1)
+        _, t_dask = best_time(lambda d=d, n=n: list(ex.map(_busy, [d] * n, range(n))), 1)
+        rows.append({"task_s": d, "tasks": n, "serial_s": t_serial, "dask_s": t_dask,
+                     "speedup": t_serial / t_dask})
+    cross = None
+    for a, b in zip(rows, rows[1:], strict=False):
+        if a["speedup"] < 1 <= b["speedup"]:
+            la, lb = np.log(a["task_s"]), np.log(b["task_s"])
+            f = (1 - a["speedup"]) / (b["speedup"] - a["speedup"])
+            cross = float(np.exp(la + f * (lb - la)))
+            break
+    if cross is None and rows and rows[0]["speedup"] >= 1:
+        cross = rows[0]["task_s"]  # pays already at the shortest task measured
+    return rows, cross
+
+
 def run(n=6, workers=2, cases=4):
     from dask.distributed import Client, LocalCluster
 
@@ -72,6 +105,7 @@ def run(n=6, workers=2, cases=4):
         ex = client.get_executor()
         list(ex.map(_noop, range(workers)))  # warm the workers
         _, t_rt = best_time(lambda: list(ex.map(_noop, range(100))), 3)
+        costs, pays_from = break_even(ex)
         rows = []
         # Python-bound work: whole gap-bench cases (closed forms, small FE, optimisers)
         from gap.bench import run_bench
@@ -92,7 +126,8 @@ def run(n=6, workers=2, cases=4):
         client.close()
         cluster.close()
     return {"workers": workers, "one_evaluation_s": t_one, "cluster_startup_s": startup,
-            "task_overhead_ms": 1e3 * t_rt / 100, "rows": rows}
+            "task_overhead_ms": 1e3 * t_rt / 100, "rows": rows, "task_costs": costs,
+            "pays_from_task_s": pays_from}
 
 
 def format_result(r):
@@ -105,6 +140,16 @@ def format_result(r):
         out.append(f"{x['strategy']:>15} {x['models']:>6} {x['C'] or '-':>4} "
                    f"{x['serial_s']:>9.2f} {x['dask_s']:>7.2f} {x['speedup']:>8.2f}  "
                    f"{x['same_model_and_C']}")
+    out += ["", "Python-bound tasks of a given cost, serial against the cluster:",
+            f"{'task ms':>8} {'tasks':>6} {'serial s':>9} {'dask s':>7} {'speed-up':>8}"]
+    for x in r["task_costs"]:
+        out.append(f"{1e3 * x['task_s']:>8.1f} {x['tasks']:>6} {x['serial_s']:>9.2f} "
+                   f"{x['dask_s']:>7.2f} {x['speedup']:>8.2f}")
+    pays = r["pays_from_task_s"]
+    out.append(f"--workers {r['workers']} pays for Python-bound model evaluations from about "
+               + ("(never, in the range measured)" if pays is None else
+                  f"{1e3 * pays:.2g} ms each") + "; LAPACK-bound ones (large FE) already use "
+               "every core in-process")
     return "\n".join(out)
 
 

@@ -98,6 +98,14 @@ def run_report(parts=PARTS, progress=None, workers=2):
             table.append(_row("distributed", f"{what} on {workers} Dask workers (same "
                               f"result: {r['same_model_and_C']})", r["dask_s"], "s",
                               "serial, this process", r["serial_s"], None, None))
+        table.append(_row("distributed", "per-task overhead of the cluster",
+                          di["task_overhead_ms"] / 1e3, "s", "one FE model evaluation",
+                          di["one_evaluation_s"], "reported", True))
+        if di["pays_from_task_s"] is not None:
+            table.append(_row("distributed", f"model cost from which --workers {workers} pays "
+                              f"(Python-bound)", di["pays_from_task_s"], "s",
+                              "per-task overhead", di["task_overhead_ms"] / 1e3, "reported",
+                              True))
         scaling["distributed"] = di
     return {"table": table, "scaling": scaling, "seconds": seconds}
 
