@@ -3,10 +3,10 @@ forms), spring-mass systems, modal analysis, modal data and its files, measured 
 their modal extraction, and the paper's model spaces built on frames/."""
 
 from .beam import Attachment, Beam, FEModel, Segment, assemble, fe_modal_data
-from .ema import ExtractionError, extract, extract_modes
 from .exact import exact_modal_data, frequencies, mode_shape
-from .frf import FRFs, read_frf, write_frf
-from .io import read_modal, write_modal
+from .measured.ema import ExtractionError, extract, extract_modes
+from .measured.frf import FRFs, read_frf, write_frf
+from .measured.io import read_modal, write_modal
 from .modal import (
     ModalData,
     ModalDataError,

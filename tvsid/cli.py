@@ -115,7 +115,7 @@ def _paper(args):
 
 def _gap(args):
     from gap import diagnose
-    from models.io import read_beam
+    from models.measured.io import read_beam
 
     from .distributed import executor
     from .gapreport import format_diagnosis, plot_diagnosis
@@ -177,7 +177,7 @@ def _track(args):
 
     from tqdm import tqdm
 
-    from models.io import read_modal
+    from models.measured.io import read_modal
 
     from .distributed import executor
     from .tracker import track_files
@@ -260,15 +260,15 @@ def _track(args):
 
 def _read_measured(path, args):
     """Modal data from a file; from a UFF of FRFs (dataset 58), the extracted modes."""
-    from models.io import read_modal
+    from models.measured.io import read_modal
 
     return read_modal(path, band=args.band, n_modes=args.modes)
 
 
 def _modes(args):
-    from models.ema import extract
-    from models.frf import read_frf
-    from models.io import write_modal
+    from models.measured.ema import extract
+    from models.measured.frf import read_frf
+    from models.measured.io import write_modal
 
     from .modesreport import format_extraction, plot_extraction
 

@@ -14,9 +14,9 @@ import pyuff
 import scipy.linalg
 
 from models.beam import Beam, assemble
-from models.ema import ExtractionError, extract, extract_modes
-from models.frf import FRFs, frf_of, rayleigh, read_frf, write_frf
-from models.io import read_modal
+from models.measured.ema import ExtractionError, extract, extract_modes
+from models.measured.frf import FRFs, frf_of, rayleigh, read_frf, write_frf
+from models.measured.io import read_modal
 from models.modal import ModalDataError, mac
 
 SAMPLES = Path(__file__).parents[3] / "shared" / "data" / "uff-samples"
@@ -189,7 +189,7 @@ def test_malformed_files_name_the_file(tmp_path):
         read_frf(_write58(tmp_path / "nocoord.uff", [(1, x, h)], coords=False))
     assert read_frf(tmp_path / "nocoord.uff", positions={1: 0.25}).positions.tolist() == [0.25]
     with pytest.raises(ModalDataError, match=r"modes\.uff: no dataset 58"):
-        from models.io import write_uff
+        from models.measured.io import write_uff
         from models.modal import ModalData
 
         write_uff(ModalData([1.0], [[1.0]], [0.5]), tmp_path / "modes.uff")

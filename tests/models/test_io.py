@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from models.io import read_modal, write_modal
+from models.measured.io import read_modal, write_modal
 from models.modal import ModalData, ModalDataError
 from models.space import beam_space
 

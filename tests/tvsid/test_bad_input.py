@@ -36,8 +36,8 @@ def _beam_with(**changes):
 def good(tmp_path_factory):
     """Valid files the cases refer to: a beam, modal data (JSON, UFF), FRFs, a stream."""
     from models.beam import Beam, assemble
-    from models.frf import frf_of, rayleigh, write_frf
-    from models.io import write_modal
+    from models.measured.frf import frf_of, rayleigh, write_frf
+    from models.measured.io import write_modal
     from models.modal import corrupt
     from models.transfer import transfer_modal_data
 

@@ -49,7 +49,7 @@ def test_paper_fig8_text(capsys):
 def measured_files(tmp_path_factory):
     import numpy as np
 
-    from models.io import write_modal
+    from models.measured.io import write_modal
     from models.modal import corrupt
     from models.space import SENSOR_FRACTIONS, beam_space
     from models.transfer import transfer_modal_data
@@ -114,7 +114,7 @@ def test_identify_bad_input_exits_2_with_one_line(args, measured_files):
 def test_identify_positions_outside_the_beam(tmp_path):
     import numpy as np
 
-    from models.io import write_modal
+    from models.measured.io import write_modal
     from models.modal import ModalData
 
     path = tmp_path / "far.json"
@@ -140,7 +140,7 @@ def test_paper_fig10_json(tmp_path, capsys):
 
 @pytest.fixture(scope="module")
 def stream(tmp_path_factory):
-    from models.io import write_modal
+    from models.measured.io import write_modal
     from tvsid.demo import scenario_measurements
 
     d = tmp_path_factory.mktemp("stream")

@@ -65,18 +65,18 @@ def test_a_diagnosed_local_stiffness_loss_goes_through_parameter_identification(
 
 
 def test_a_beam_in_millimetres_is_warned_about(tmp_path, caplog):
-    from models.io import read_beam
+    from models.measured.io import read_beam
 
     spec = tmp_path / "beam.toml"
     spec.write_text('[beam]\nlength = 1200\nwidth = 19\nheight = 4.8\n'
                     'youngs_modulus = 69e9\ndensity = 2710\n')
-    with caplog.at_level(logging.WARNING, logger="models.io"):
+    with caplog.at_level(logging.WARNING, logger="models.measured.io"):
         read_beam(spec)
     assert "look like millimetres" in caplog.text
     caplog.clear()
     spec.write_text(spec.read_text().replace("1200", "1.2").replace("19", "0.019")
                     .replace("4.8", "0.0048"))
-    with caplog.at_level(logging.WARNING, logger="models.io"):
+    with caplog.at_level(logging.WARNING, logger="models.measured.io"):
         read_beam(spec)
     assert "millimetres" not in caplog.text
 

@@ -76,7 +76,7 @@ def test_gap_bench_cases_on_workers(client):
 
 
 def test_identify_on_a_scheduler_address(client, tmp_path, capsys):
-    from models.io import write_modal
+    from models.measured.io import write_modal
 
     write_modal(_measured(Beam(**PAPER_BEAM).with_mass(PAPER_BEAM["length"], 0.1)),
                 tmp_path / "m.uff")
@@ -90,7 +90,7 @@ def test_identify_on_a_scheduler_address(client, tmp_path, capsys):
 
 
 def test_track_several_structures_on_a_local_cluster(tmp_path):
-    from models.io import write_modal
+    from models.measured.io import write_modal
 
     base = Beam(**PAPER_BEAM)
     for name, states in {"bridge": [base, base.with_mass(base.length, 0.1)],

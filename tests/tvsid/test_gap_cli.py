@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from models.beam import Beam
-from models.io import write_modal
+from models.measured.io import write_modal
 from models.modal import corrupt
 from models.transfer import transfer_modal_data
 

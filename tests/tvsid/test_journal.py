@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from models.beam import Beam
-from models.io import read_modal, write_modal
+from models.measured.io import read_modal, write_modal
 from models.modal import corrupt
 from models.space import PAPER_BEAM, SENSOR_FRACTIONS
 from models.transfer import transfer_modal_data

@@ -12,8 +12,8 @@ import pytest
 import scipy.linalg
 
 from models.beam import Beam, assemble
-from models.frf import frf_of, rayleigh, write_frf
-from models.io import read_modal
+from models.measured.frf import frf_of, rayleigh, write_frf
+from models.measured.io import read_modal
 from models.space import PAPER_BEAM, SENSOR_FRACTIONS
 from tvsid.cli import main
 

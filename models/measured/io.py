@@ -22,13 +22,12 @@ import numpy as np
 
 from frames.files import atomic_write
 
-from .modal import ModalData, ModalDataError
+from ..modal import ModalData, ModalDataError
+from .uff import UFF_SUFFIXES, node_positions, read_sets
 
 __all__ = ["UFF_SUFFIXES", "read_beam", "read_json", "read_modal", "read_uff", "write_json",
            "write_modal",
            "write_uff"]
-
-UFF_SUFFIXES = (".uff", ".unv")
 
 log = logging.getLogger(__name__)
 
@@ -36,8 +35,8 @@ log = logging.getLogger(__name__)
 def read_modal(path, **options):
     """Read modal data from a UFF (``.uff``, ``.unv``) or JSON (``.json``) file.
 
-    A UFF file of FRFs (dataset 58, no 55) is read by :func:`models.frf.read_frf` and its
-    modes extracted by :func:`models.ema.extract_modes`; ``band`` and ``n_modes`` are
+    A UFF file of FRFs (dataset 58, no 55) is read by :func:`models.measured.frf.read_frf` and its
+    modes extracted by :func:`models.measured.ema.extract_modes`; ``band`` and ``n_modes`` are
     passed on.
     """
     path = Path(path)
@@ -132,68 +131,11 @@ def write_json(modal, path):
 
 
 # -- UFF ----------------------------------------------------------------------------------
-def _sets(path):
-    import pyuff
-
-    if not path.exists():
-        raise ModalDataError(f"{path}: cannot read (no such file)")
-    if path.stat().st_size == 0:
-        raise ModalDataError(f"{path}: empty file")
-    _check_complete(path)
-    try:
-        uff = pyuff.UFF(str(path))
-        types = list(uff.get_set_types())
-        sets = uff.read_sets() if types else []
-    except Exception as exc:  # noqa: BLE001 - pyuff raises many kinds on foreign files
-        raise ModalDataError(f"{path}: not a readable UFF file ({type(exc).__name__}: "
-                             f"{exc})") from None
-    if not types:
-        raise ModalDataError(f"{path}: no UFF datasets found")
-    return sets if isinstance(sets, list) else [sets]
-
-
-def _check_complete(path):
-    """A UFF file is datasets each opened and closed by a tag ``    -1``: a file cut short
-    (mid-dataset, or without its final ``-1``) is an error, never a shorter file (pyuff
-    pairs the tags, reads the complete datasets and drops the rest without a word).  The
-    tags are found by pyuff's own rule (``    -1`` then a line end, the end of the file,
-    or blanks to column 80), so binary 58b data is delimited as pyuff reads it."""
-    data = Path(path).read_bytes()
-    tags, at = [], data.find(b"    -1")
-    while at != -1:
-        after = data[at + 6:at + 80]
-        if at + 6 == len(data) or data[at + 6] in (10, 13) or (
-                len(after) == 74 and after == b" " * 74):
-            tags.append(at)
-        at = data.find(b"    -1", at + 1)
-    if len(tags) % 2 or (tags and data[tags[-1] + 6:].strip()):
-        raise ModalDataError(f"{path}: the file ends inside a dataset (cut short?): it holds "
-                             f"{len(tags) // 2} complete datasets and the start of another")
-
-
-def _node_positions(sets, nodes, positions, path):
-    """x (m) of each of ``nodes``: from ``positions`` ({node: x}) when given, else from the
-    datasets 15 (or 2411) among ``sets``; a node without one is an error naming ``path``."""
-    if positions is not None:
-        coords = {int(k): float(v) for k, v in positions.items()}
-    else:
-        coords = {}
-        for s in sets:
-            if s.get("type") in (15, 2411):
-                coords.update(zip(np.asarray(s["node_nums"]).astype(int).tolist(),
-                                  np.asarray(s["x"], float).tolist(), strict=True))
-    missing = [n for n in nodes if n not in coords]
-    if missing:
-        raise ModalDataError(f"{path}: node(s) {missing[:8]} have no coordinates (dataset 15 "
-                             f"missing or incomplete; or pass positions={{node: x}})")
-    return np.array([coords[n] for n in nodes])
-
-
 def read_uff(path, *, component=3, positions=None, band=None, n_modes=None):
     """Modal data from UFF datasets 55, positions from dataset 15 (or 2411).
 
     A file with FRFs (dataset 58) and no dataset 55 gives the modes extracted from its FRFs
-    (in ``band``, ``n_modes`` of them; see :func:`models.ema.extract`).
+    (in ``band``, ``n_modes`` of them; see :func:`models.measured.ema.extract`).
 
     Parameters
     ----------
@@ -204,7 +146,7 @@ def read_uff(path, *, component=3, positions=None, band=None, n_modes=None):
         ``{node number: x in m}`` for files without node coordinates.
     """
     path = Path(path)
-    sets = _sets(path)
+    sets = read_sets(path)
     modes = [s for s in sets if s.get("type") == 55]
     if not modes and any(s.get("type") == 58 for s in sets):
         from .ema import extract_modes
@@ -240,7 +182,7 @@ def read_uff(path, *, component=3, positions=None, band=None, n_modes=None):
             damping.append(float(s.get("modal_damp_vis", 0.0) or 0.0))
             col = np.real(np.array([values[n] for n in nodes0]))
         columns.append(col)
-    x = _node_positions(sets, nodes0, positions, path)
+    x = node_positions(sets, nodes0, positions, path)
     order = np.argsort(x, kind="stable")
     shapes = np.column_stack(columns)[order]
     z = np.array(damping)
@@ -290,7 +232,7 @@ def read_beam(path):
     """A :class:`models.beam.Beam` from a TOML beam spec (DESIGN.md, SI units)."""
     import tomllib
 
-    from .beam import Beam
+    from ..beam import Beam
 
     path = Path(path)
     data = _parse(path, tomllib.loads, "TOML")

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .modal import ModalData, ModalDataError, normalize_shapes
+from ..modal import ModalData, ModalDataError, normalize_shapes
 
 __all__ = ["ExtractionError", "Extraction", "extract", "extract_modes"]
 
@@ -182,7 +182,7 @@ def extract(frfs, band=None, n_modes=None, *, near=None, max_order=40, tol_freq=
 
     Parameters
     ----------
-    frfs : models.frf.FRFs
+    frfs : models.measured.frf.FRFs
     band : (f_lo, f_hi), Hz
         Where poles are sought and constants fitted.  Default: the whole axis.
     n_modes : int, optional

@@ -21,7 +21,8 @@ from pathlib import Path
 import numpy as np
 import scipy.linalg
 
-from .modal import ModalDataError
+from ..modal import ModalDataError
+from .uff import node_positions, read_sets
 
 __all__ = ["FORMS", "FRFs", "frf_of", "frfs_of_sets", "rayleigh", "read_frf", "write_frf"]
 
@@ -154,18 +155,16 @@ def read_frf(paths, *, direction=None, positions=None):
     positions : dict, optional
         ``{node: x in m}`` for files without dataset 15 (or 2411) node coordinates.
     """
-    from .io import _sets
 
     paths = [paths] if isinstance(paths, str | Path) else list(paths)
     if not paths:
         raise ModalDataError("no FRF files given")
-    return frfs_of_sets([(Path(p), _sets(Path(p))) for p in paths], direction=direction,
+    return frfs_of_sets([(Path(p), read_sets(Path(p))) for p in paths], direction=direction,
                         positions=positions)
 
 
 def frfs_of_sets(files, *, direction=None, positions=None):
     """:func:`read_frf` on files already read: ``[(path, pyuff datasets), ...]``."""
-    from .io import _node_positions
 
     paths = [path for path, _ in files]
     rows, first = [], None
@@ -205,7 +204,7 @@ def frfs_of_sets(files, *, direction=None, positions=None):
             raise ModalDataError(f"{path}: two FRFs for node {node} direction {direction} "
                                  f"(also in {seen[node]})")
         seen[node] = path
-    x = _node_positions([s for _, sets in files for s in sets], [r[0] for r in rows],
+    x = node_positions([s for _, sets in files for s in sets], [r[0] for r in rows],
                         positions, paths[0])
     freq = first[1]
     H = np.array([np.sign(d) * _to_accelerance(data, freq, form)
@@ -221,7 +220,7 @@ def write_frf(frfs, path, *, form="accelerance", binary=False):
     """Write datasets 15 (nodes on the x axis) and one 58 (or 58b) per FRF, atomically."""
     import pyuff
 
-    from .io import _atomic_write
+    from frames.files import atomic_write
 
     if form not in _CODES:
         raise ValueError(f"form must be one of {sorted(_CODES)}, got {form!r}")
@@ -249,7 +248,7 @@ def write_frf(frfs, path, *, form="accelerance", binary=False):
     def write(tmp):
         pyuff.UFF(tmp).write_sets(sets, mode="overwrite")
 
-    _atomic_write(path, write)
+    atomic_write(path, write, error=ModalDataError)
 
 
 # -- synthesis ----------------------------------------------------------------------------
