@@ -13,7 +13,7 @@ local_stiffness_loss, axial_load) and section theory (shear_deformation).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import minimize, minimize_scalar
@@ -133,13 +133,12 @@ def response_of(beam, n_modes, positions, *, theory="euler", n_elements=40):
     return fe_modal_data(assemble(beam, n_elements, theory=theory), n_modes, positions)
 
 
-@dataclass
+@dataclass(frozen=True)
 class FitResult:
     effect: Effect
     values: list
     train: float  # the gap on the training modes after the fit
     beam: object
-    responses: dict = field(default_factory=dict)
 
     @property
     def parameters(self):
