@@ -17,6 +17,8 @@ model only.  Units: m, kg, Pa, kg/m^3, Hz.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from scipy.interpolate import CubicSpline
 
@@ -37,6 +39,7 @@ __all__ = [
     "beam_space",
     "fit_tip_mass_alpha",
     "estimate_supported_mass",
+    "respond_at",
     "response_demon",
 ]
 
@@ -102,16 +105,39 @@ def beam_demon(frame, slot):
     return b
 
 
+def _response(beam, positions, n, n_elements, name):
+    if has_closed_form(beam):
+        return exact_modal_data(beam, n, positions, source=f"{name} (closed form)")
+    return fe_modal_data(assemble(beam, n_elements), n, positions,
+                         source=f"{name} (FE, {n_elements} elements)")
+
+
 def response_demon(frame, slot):
-    """if_needed for ``response``: the model's ModalData at its sensors (closed form where
-    one exists, FE otherwise)."""
+    """if_needed for ``response``: the model's ModalData at the space's own sensors
+    (``sensor_fractions``, ``n_modes`` of the prototype; closed form where one exists, FE
+    otherwise), memoized in that model."""
     b = frame.get("beam")
     positions = np.asarray(frame.get("sensor_fractions")) * b.length
-    n = frame.get("n_modes")
-    if has_closed_form(b):
-        return exact_modal_data(b, n, positions, source=f"{frame.name} (closed form)")
-    return fe_modal_data(assemble(b, frame.get("n_elements")), n, positions,
-                         source=f"{frame.name} (FE, {frame.get('n_elements')} elements)")
+    return _response(b, positions, frame.get("n_modes"), frame.get("n_elements"), frame.name)
+
+
+@lru_cache(maxsize=512)
+def _response_at(beam, positions, n, n_elements, name):
+    return _response(beam, np.asarray(positions), n, n_elements, name)
+
+
+def respond_at(frame, call_next, positions=None, n_modes=None):
+    """The ``respond_at`` message: the model's ModalData at ``positions`` (m; default the
+    space's own sensors) with ``n_modes`` modes (default the space's): the measurement is
+    an argument, never written into the space.  Cached by the beam and the arguments (a
+    model read at the sensors of one measurement is computed once)."""
+    b = frame.get("beam")
+    if positions is None:
+        positions = np.asarray(frame.get("sensor_fractions")) * b.length
+    positions = np.clip(np.asarray(positions, dtype=float), 0.0, b.length)  # round-off
+    n = frame.get("n_modes") if n_modes is None else int(n_modes)
+    return _response_at(b, tuple(float(x) for x in positions), n, frame.get("n_elements"),
+                        frame.name)
 
 
 def fe_model_method(frame, call_next, n_elements=None):
@@ -242,6 +268,7 @@ def beam_space(*, n_modes=5, n_elements=40, beam=None):
         "net_parameters": [["left", "right"], ["added_mass"]]})
     root.define("beam", if_needed=beam_demon)
     root.define("response", if_needed=response_demon)
+    root.define_method("respond_at", respond_at)
     root.define_method("fe_model", fe_model_method)
     for name, (parent, slots) in MODELS.items():
         kb.create(name, parents=[parent], slots=slots)

@@ -23,9 +23,14 @@ __all__ = ["KINDS", "ModalObjective", "modal_objective", "pair"]
 KINDS = ("absolute", "relative", "mac")
 
 
-def _response(model, slot):
+def _response(model, slot, measured):
+    """The model's response where ``measured`` was taken: a model frame that understands
+    ``respond_at`` is asked with the measurement's positions and mode count as message
+    arguments (nothing is written into the space); others are read at ``slot``."""
     if isinstance(model, ModalData):
         return model
+    if model.understands("respond_at"):
+        return model.send("respond_at", measured.positions, measured.n_modes)
     return model.get(slot)
 
 
@@ -82,7 +87,7 @@ class ModalObjective:
 
     def terms(self, model):
         """Per measured mode: (i, j_model, frequency term, correlation term)."""
-        resp = _response(model, self.response)
+        resp = _response(model, self.response, self.measured)
         fm = self.measured.frequencies_hz
         out = []
         for i, j, m in pair(self.measured, resp, pairing=self.pairing, n_modes=self.n_modes):

@@ -296,24 +296,15 @@ def _frf_args(parser):
 
 def _identify(args):
     from .distributed import executor
-    from .modelid import identify_model
+    from .identifyreport import format_identification
     from .pipeline import identify
 
     measured = _read_measured(args.measured, args)
     with executor(args.scheduler, args.workers) as ex:
-        if measured.shapes is not None and measured.positions is not None:
-            out = identify(measured, args.space, strategy=args.strategy,
-                           threshold=args.threshold, noise_freq=args.noise_freq,
-                           noise_shape=args.noise_shape, executor=ex)
-            out["parameters"] = out["parameters"]["parameters"]
-        else:  # frequencies alone: the model, not the matrices
-            out = identify_model(measured, args.space, strategy=args.strategy,
-                                 threshold=args.threshold, executor=ex)
-            out["gap"], out["parameters"] = None, None
-    from .identifyreport import format_identification
-
-    public = {k: v for k, v in out.items() if k not in ("result", "kb", "apriori_beam")}
-    return public, format_identification
+        # frequencies alone: the model, not the matrices (gap and parameters null)
+        out = identify(measured, args.space, strategy=args.strategy, threshold=args.threshold,
+                       noise_freq=args.noise_freq, noise_shape=args.noise_shape, executor=ex)
+    return out.to_dict(), format_identification
 
 
 def _bench(args):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -14,8 +15,8 @@ from search.net import discrimination_net
 from search.objectives import modal_objective
 from search.strategies import best_first, exhaustive, hill_climb
 
-__all__ = ["DEFAULT_THRESHOLD", "STRATEGIES", "describe", "fit_sensors", "identify_model",
-           "load_space", "root_of"]
+__all__ = ["DEFAULT_THRESHOLD", "STRATEGIES", "ModelIdentification", "check_sensors", "describe",
+           "identify_model", "load_space", "root_of"]
 
 log = logging.getLogger(__name__)
 
@@ -45,8 +46,9 @@ def root_of(kb):
     return roots[0]
 
 
-def fit_sensors(root, measured):
-    """Compute model responses where the measurement was taken (and as many modes)."""
+def check_sensors(root, measured):
+    """The measurement's sensors lie on the space's beam (the models are asked for their
+    responses there, as a message argument; nothing is written into the space)."""
     warning = measured.unresolvable_warning()
     if warning:
         log.warning(warning)
@@ -57,8 +59,6 @@ def fit_sensors(root, measured):
             raise ModalDataError(f"{measured.source}: sensor positions "
                                  f"{x.min():.4g}..{x.max():.4g} m lie outside the beam "
                                  f"[0, {length:.4g}] m")
-        root.put("sensor_fractions", [float(v) for v in np.clip(x / length, 0.0, 1.0)])
-    root.put("n_modes", int(measured.n_modes))
 
 
 def _estimate(frame, measured):
@@ -138,6 +138,40 @@ class EstimatedObjective:
         self._made.clear()
 
 
+@dataclass(frozen=True)
+class ModelIdentification:
+    """Which model of the space a measurement is, and what the search cost.
+
+    ``to_dict()`` holds exactly the keys of ``tvsid identify --json``; the search's own
+    result and the knowledge base it ran on are kept beside, for the parameter ID.
+    """
+
+    model: str
+    boundary: dict
+    added_mass: dict | None  # {"mass": kg, "position": m or None}
+    J: float
+    evaluations: int  # C of eqs. (22)-(23)
+    exact: bool
+    path: list
+    strategy: str
+    threshold: float
+    searched: bool
+    equivalent: list  # models the data cannot tell from this one
+    result: object = field(default=None, repr=False, compare=False)  # the SearchResult
+    kb: object = field(default=None, repr=False, compare=False)
+
+    KEYS = ("model", "boundary", "added_mass", "J", "evaluations", "exact", "path",
+            "strategy", "threshold", "searched", "equivalent")
+
+    def to_dict(self):
+        return {k: getattr(self, k) for k in self.KEYS}
+
+    @property
+    def frame(self):
+        """The identified model's frame."""
+        return self.result.frame
+
+
 def describe(frame, measured, estimates=None):
     """Boundary and added mass of an identified model frame (heuristic mass estimate)."""
     def side(name):
@@ -161,9 +195,7 @@ def identify_model(measured, space="beam", *, strategy="best-first",
                    executor=None):
     """Search the model space for the model that best matches ``measured``.
 
-    Returns a dict with ``model``, ``boundary``, ``added_mass``, ``J``, ``evaluations``,
-    ``exact``, ``path``, ``strategy`` and ``searched``, plus the ``result`` object (not
-    JSON) and the knowledge base used.  ``executor`` (any concurrent.futures Executor, a
+    Returns a :class:`ModelIdentification`.  ``executor`` (any concurrent.futures Executor, a
     Dask client's included) evaluates each expanded node's children concurrently.
     """
     if strategy not in STRATEGIES:
@@ -171,7 +203,7 @@ def identify_model(measured, space="beam", *, strategy="best-first",
     threshold = DEFAULT_THRESHOLD if threshold is None else threshold
     kb = kb if kb is not None else load_space(space)
     root = root_of(kb)
-    fit_sensors(root, measured)
+    check_sensors(root, measured)
     try:
         parameters = [tuple(p) for p in root.get("net_parameters")]
     except SlotMissing:
@@ -193,11 +225,9 @@ def identify_model(measured, space="beam", *, strategy="best-first",
     if equivalent:
         log.warning("%s: the data cannot tell %s from %s: each meets the threshold J <= %g",
                     measured.source, result.name, ", ".join(equivalent), threshold)
-    return {"model": result.name, "boundary": boundary, "added_mass": added,
-            "J": result.J, "evaluations": result.evaluations, "exact": result.exact,
-            "path": result.path, "strategy": strategy, "threshold": threshold,
-            "searched": result.searched, "equivalent": equivalent, "result": result,
-            "kb": kb}
+    return ModelIdentification(result.name, boundary, added, result.J, result.evaluations,
+                               result.exact, result.path, strategy, threshold,
+                               result.searched, equivalent, result, kb)
 
 
 def _equivalent(net, result, J, threshold, measured):

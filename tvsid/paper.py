@@ -414,14 +414,15 @@ def fig10(trials=20, noise_percent=10.0, seed=0):
             measured = corrupt(exact, noise_percent, seed=seed + t)
             noise = {"noise_freq": noise_percent / 100, "noise_shape": noise_percent / 100}
             res = identify(measured, truth=truth, **noise)
-            models[res["model"]] = models.get(res["model"], 0) + 1
-            effect = res["gap"]["effect"] if res["gap"] else "not diagnosed (exact)"
+            models[res.model] = models.get(res.model, 0) + 1
+            effect = res.gap.effect if res.gap else "not diagnosed (exact)"
             effects[effect] = effects.get(effect, 0) + 1
-            runs["model_and_parameter_id"].append(res["parameters"])
-            runs["parameter_id_only"].append(parameter_only(measured, initial, truth=truth))
+            runs["model_and_parameter_id"].append(res.estimate.errors)
+            runs["parameter_id_only"].append(
+                parameter_only(measured, initial, truth=truth).errors)
             if name == OUTSIDE:
                 runs["model_and_parameter_id_without_gap"].append(
-                    identify(measured, truth=truth, diagnose_gap=False, **noise)["parameters"])
+                    identify(measured, truth=truth, diagnose_gap=False, **noise).estimate.errors)
         row = {"structure": name, "identified_models": models, "gap_effects": effects}
         for key, outs in runs.items():
             row[key] = {m: _spread([o[m] for o in outs]) for m in MEASURES}

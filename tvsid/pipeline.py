@@ -10,7 +10,7 @@ uniform mesh of 21 elements, 44 DOFs.
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -18,9 +18,10 @@ from gap import diagnose
 from models.beam import assemble
 from paramid import EquationError, ParamIdError, ef, guyan
 
-from .modelid import DEFAULT_THRESHOLD, identify_model
+from .modelid import DEFAULT_THRESHOLD, ModelIdentification, identify_model
 
-__all__ = ["PENALTY", "apriori_beam", "common_fe", "identify", "parameter_only"]
+__all__ = ["PENALTY", "Identification", "ParameterEstimate", "apriori_beam", "common_fe",
+           "errors", "identify", "parameter_only"]
 
 PENALTY = 1e3
 
@@ -128,20 +129,60 @@ REGULARIZATION = 0.3
 ESTIMATE_WEIGHT = 0.1
 
 
-def parameter_only(measured, beam, *, truth=None, identifier=None):
-    """Parameter ID alone from the a priori ``beam`` (held fixed in form).
+@dataclass(frozen=True, eq=False)
+class ParameterEstimate:
+    """M and K identified (on the common DOFs of :func:`common_fe`) from an a priori
+    model, the physical parameters found, the relative equation residual, and, against a
+    known truth, the error measures of :func:`errors` (empty without one)."""
 
-    Returns ``{"M", "K", "apriori": FEModel, "residual", "parameters"}`` and, when
-    ``truth`` (a Beam) is given, the error measures of :func:`errors` (the truth's segment
-    ends are then nodes of the common mesh too).
-    """
+    M: np.ndarray
+    K: np.ndarray
+    apriori: object  # the a priori FEModel
+    residual: float
+    parameters: dict  # physical parameter label -> value
+    errors: dict = field(default_factory=dict)
+
+    @property
+    def EF(self):  # noqa: N802 - the paper's name (eq. 62)
+        return self.errors.get("EF")
+
+    def to_dict(self):
+        return {"parameters": {k: float(v) for k, v in self.parameters.items()},
+                "residual": self.residual, **self.errors}
+
+
+@dataclass(frozen=True, eq=False)
+class Identification(ModelIdentification):
+    """A model identification, with the gap diagnosis (None when the model was exact or
+    there was nothing to diagnose), the a priori beam the parameter ID started from and
+    its estimate (None for frequency-only data).  ``to_dict()`` holds exactly the keys of
+    ``tvsid identify --json``."""
+
+    gap: object = None  # a gap.Diagnosis
+    apriori_beam: object = field(default=None, repr=False)
+    estimate: ParameterEstimate | None = field(default=None, repr=False)
+
+    @classmethod
+    def of(cls, model, gap, apriori_beam, estimate):
+        fields = {k: getattr(model, k) for k in (*ModelIdentification.KEYS, "result", "kb")}
+        return cls(**fields, gap=gap, apriori_beam=apriori_beam, estimate=estimate)
+
+    def to_dict(self):
+        return super().to_dict() | {
+            "gap": None if self.gap is None else self.gap.to_dict(),
+            "parameters": None if self.estimate is None else
+            {k: float(v) for k, v in self.estimate.parameters.items()}}
+
+
+def parameter_only(measured, beam, *, truth=None, identifier=None):
+    """Parameter ID alone from the a priori ``beam`` (held fixed in form): a
+    :class:`ParameterEstimate`; with ``truth`` (a Beam) its error measures too (the
+    truth's segment ends are then nodes of the common mesh as well)."""
     fe, est = _paramid(measured, beam, identifier, also=() if truth is None else (truth,))
-    out = {"M": est.M_, "K": est.K_, "apriori": fe, "residual": est.residual_,
-           "parameters": dict(est.parameters_)}
-    if truth is not None:
-        out.update(errors(truth, measured.positions, fe, est.M_, est.K_,
-                          n_modes=measured.n_modes))
-    return out
+    measures = {} if truth is None else errors(truth, measured.positions, fe, est.M_,
+                                                est.K_, n_modes=measured.n_modes)
+    return ParameterEstimate(est.M_, est.K_, fe, est.residual_, dict(est.parameters_),
+                             measures)
 
 
 def _relative(true, identified):
@@ -196,21 +237,20 @@ def identify(measured, space="beam", *, strategy="best-first", threshold=DEFAULT
     (J above the threshold) the gap between the best model and the data is diagnosed
     (:func:`gap.diagnose`, with the stated noise) and, when an effect explains it, the
     model is grown by that effect; its FE matrices are the a priori model of the
-    parameter ID.  Returns the model identification of
-    :func:`tvsid.modelid.identify_model` with ``gap`` (the diagnosis, or None) and
-    ``parameters`` (M, K identified; ``EF`` against ``truth`` when given).
+    parameter ID.  Returns an :class:`Identification`; frequency-only data gives the model
+    alone (no matrices can be identified without shapes: ``estimate`` None).
     ``diagnose_gap=False`` leaves the diagnosis out (the paper's method alone).
     """
     model = identify_model(measured, space, strategy=strategy, threshold=threshold,
                            previous=previous, kb=kb, executor=executor)
-    beam = apriori_beam(model["result"].frame, model["added_mass"])
+    beam = apriori_beam(model.frame, model.added_mass)
+    if measured.shapes is None or measured.positions is None:
+        return Identification.of(model, None, beam, None)
     gap = None
-    if (diagnose_gap and not model["exact"] and measured.shapes is not None
-            and measured.n_modes >= 3):
-        found = diagnose(beam, measured, noise_freq=noise_freq, noise_shape=noise_shape,
-                         executor=executor)
-        gap = found.to_dict()
-        if found.beam is not None:
-            beam = found.beam
-    params = parameter_only(measured, beam, truth=truth, identifier=identifier)
-    return {**model, "gap": gap, "apriori_beam": beam, "parameters": params}
+    if diagnose_gap and not model.exact and measured.n_modes >= 3:
+        gap = diagnose(beam, measured, noise_freq=noise_freq, noise_shape=noise_shape,
+                       executor=executor)
+        if gap.beam is not None:
+            beam = gap.beam
+    estimate = parameter_only(measured, beam, truth=truth, identifier=identifier)
+    return Identification.of(model, gap, beam, estimate)

@@ -23,10 +23,11 @@ import os
 import time
 from pathlib import Path
 
+from paramid import ParamIdError
 from search.objectives import modal_objective
 
 from .errors import JournalError
-from .modelid import DEFAULT_THRESHOLD, describe, fit_sensors, load_space, root_of
+from .modelid import DEFAULT_THRESHOLD, check_sensors, describe, load_space, root_of
 from .pipeline import apriori_beam, identify, parameter_only
 
 __all__ = ["Journal", "Tracker", "file_identity", "read_journal", "track_files"]
@@ -301,19 +302,22 @@ class Tracker:
         The current model is judged with this epoch's estimate of its added mass (the
         heuristics read off this measurement), and a kept epoch's J, model and parameter
         identification all come from that one estimate."""
+        if measured.shapes is None or measured.positions is None:  # before any change
+            raise ParamIdError(f"{measured.source}: tracking identifies the parameters "
+                               f"each epoch and needs mode shapes at known positions")
         t0 = time.perf_counter()
         kept = False
         j_current = None
         if self.current is not None:
-            fit_sensors(root_of(self.kb), measured)  # responses where this epoch measured
+            check_sensors(root_of(self.kb), measured)
             base = self.current.parents[0]
             boundary, added = describe(base, measured)
             self._adopt(base.name, added)  # the current model at this epoch's estimate
             j_current = modal_objective(measured)(self.current)
             kept = j_current <= self.threshold
         if kept:
-            beam = apriori_beam(self.current, added)
-            params = parameter_only(measured, beam, truth=truth)
+            estimate = parameter_only(measured, apriori_beam(self.current, added),
+                                      truth=truth)
             out = {"model": base.name, "boundary": boundary, "added_mass": added,
                    "J": j_current, "evaluations": 1, "exact": True, "searched": False,
                    "path": [base.name]}
@@ -324,21 +328,23 @@ class Tracker:
             res = identify(measured, self.space, strategy=self.strategy,
                            threshold=self.threshold, truth=truth, kb=self.kb,
                            executor=self.executor, **self.noise)
-            params = res["parameters"]
-            out = {k: res[k] for k in ("model", "boundary", "added_mass", "J", "evaluations",
-                                       "exact", "path", "equivalent")}
+            estimate = res.estimate
+            out = {k: getattr(res, k) for k in ("model", "boundary", "added_mass", "J",
+                                                  "evaluations", "exact", "path",
+                                                  "equivalent")}
             out["searched"] = True
-            if res.get("gap"):
-                out["gap"] = {k: res["gap"][k] for k in ("effect", "location", "parameters",
-                                                           "shrink_heldout")}
+            if res.gap is not None:
+                g = res.gap.to_dict()
+                out["gap"] = {k: g[k] for k in ("effect", "location", "parameters",
+                                                "shrink_heldout")}
             out["evaluations"] += j_current is not None  # the failed check of the old model
-            self._adopt(res["model"], res["added_mass"])
+            self._adopt(res.model, res.added_mass)
         record = {"epoch": len(self.records) + 1, "time": time_s, "file": file, **out,
-                  "parameters": {k: float(v) for k, v in params["parameters"].items()},
-                  "EF": params.get("EF"), "seconds": time.perf_counter() - t0}
+                  "parameters": {k: float(v) for k, v in estimate.parameters.items()},
+                  "EF": estimate.EF, "seconds": time.perf_counter() - t0}
         for key in ("M_error", "K_error", "frequency_error", "mac_min"):  # against a truth
-            if key in params:
-                record[key] = params[key]
+            if key in estimate.errors:
+                record[key] = estimate.errors[key]
         if source is not None:
             record["source"] = source
         if truth is not None:

@@ -37,7 +37,7 @@ def test_an_exact_twenty_mode_cantilever_is_named_the_cantilever(sensors, caplog
     measured = corrupt(fe_modal_data(assemble(truth, 300), 20, x), 1, seed=3)
     with caplog.at_level(logging.WARNING):
         out = identify_model(measured, "beam")
-    assert out["model"] == "cantilever" and out["exact"]
+    assert out.model == "cantilever" and out.exact
     warned = any("20 modes but 6 sensors" in r.message for r in caplog.records)
     assert warned == (sensors == 6)  # more modes than sensors: MAC cannot tell them apart
 
@@ -48,9 +48,9 @@ def test_frequency_only_data_reports_the_models_it_cannot_tell_apart():
     plain = _off_prototype(left="pinned", right="pinned")
     for truth in (plain, plain.with_mass(0.35 * plain.length, 0.25 * plain.mass)):
         out = identify_model(ModalData(transfer_frequencies(truth, 1)), "beam")
-        assert out["model"] == "supported" and out["equivalent"] == ["supported_added_mass"]
+        assert out.model == "supported" and out.equivalent == ["supported_added_mass"]
     with_shapes = transfer_modal_data(plain, 5, np.asarray(SENSOR_FRACTIONS) * plain.length)
-    assert identify_model(corrupt(with_shapes, 2, seed=1), "beam")["equivalent"] == []
+    assert identify_model(corrupt(with_shapes, 2, seed=1), "beam").equivalent == []
 
 
 def test_a_diagnosed_local_stiffness_loss_goes_through_parameter_identification():
@@ -59,9 +59,9 @@ def test_a_diagnosed_local_stiffness_loss_goes_through_parameter_identification(
     truth = _off_prototype().with_segment(0.50, 0.62, 0.05)
     x = np.linspace(0, truth.length, 9)
     out = identify(corrupt(transfer_modal_data(truth, 6, x), 0.5, seed=2), "beam")
-    assert out["gap"]["effect"] == "local_stiffness_loss"
-    assert abs(out["gap"]["location"] - 0.56) < 0.1 * truth.length
-    assert out["apriori_beam"].segments and out["parameters"]["parameters"]
+    assert out.gap.effect == "local_stiffness_loss"
+    assert abs(out.gap.location - 0.56) < 0.1 * truth.length
+    assert out.apriori_beam.segments and out.estimate.parameters
 
 
 def test_a_beam_in_millimetres_is_warned_about(tmp_path, caplog):
@@ -105,3 +105,27 @@ def test_identify_json_carries_the_equivalent_models(tmp_path, capsys):
     assert main(["identify", "--measured", str(path), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["equivalent"] == ["supported_added_mass"]
+
+
+def test_the_measurement_is_an_argument_never_state_in_the_space():
+    """Identification asks each model for its response at the measurement's sensors as a
+    message argument: the space's own sensors and mode count stay as they were (they were
+    overwritten by every measurement, so one measurement's sensors leaked into the next
+    one's responses).  Measurements at other sensors, one after the other on one space,
+    give what each gives alone on threads (each its own space)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from models.space import beam_space
+
+    kb = beam_space()
+    root = kb["structure"]
+    before = (list(root.get("sensor_fractions")), root.get("n_modes"))
+    truth = _off_prototype(left="pinned", right="pinned").with_mass(0.4, 0.08)
+    grids = [np.linspace(0, truth.length, k) for k in (7, 9, 13)]
+    ms = [corrupt(transfer_modal_data(truth, n, x), 1, seed=n) for n, x in
+          zip((4, 5, 6), grids, strict=True)]
+    serial = [identify_model(m, "beam", kb=kb).J for m in ms]
+    assert (list(root.get("sensor_fractions")), root.get("n_modes")) == before
+    with ThreadPoolExecutor(3) as pool:
+        threaded = list(pool.map(lambda m: identify_model(m, "beam").J, ms))
+    assert threaded == serial

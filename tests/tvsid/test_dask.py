@@ -58,7 +58,7 @@ def test_search_same_model_same_C(client, strategy):
     serial = identify_model(md, strategy=strategy)
     dask = identify_model(md, strategy=strategy, executor=client.get_executor())
     for key in ("model", "evaluations", "path", "J", "added_mass", "exact"):
-        assert dask[key] == serial[key], key
+        assert getattr(dask, key) == getattr(serial, key), key
 
 
 def test_diagnosis_same_figures(client):

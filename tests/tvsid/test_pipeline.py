@@ -38,15 +38,15 @@ def _measured(name, noise=2.0, seed=5):
 def test_clspring_is_grown_by_a_support_spring():
     truth, measured = _measured("clamped_spring_supported")
     res = identify(measured, truth=truth, noise_freq=0.02, noise_shape=0.02)
-    assert res["model"] == "cantilever" and not res["exact"]
-    gap = res["gap"]
+    assert res.model == "cantilever" and not res.exact
+    gap = res.gap.to_dict()
     assert gap["effect"] == "support_flexibility" and gap["parameters"]["end"] == "right"
     assert gap["location"] == pytest.approx(truth.length)
     stiffness = gap["parameters"]["stiffness (N/m or N m/rad)"]
     assert stiffness == pytest.approx(100.0, rel=0.2)  # the true spring: 100 N/m
     # the spring shows in the lowest modes (training); the held-out ones stay within noise
     assert gap["gap_after"]["train"] < 0.5 * gap["gap_before"]["train"]
-    spring = res["parameters"]["parameters"]["translational spring at 1.2 m"]
+    spring = res.estimate.parameters["translational spring at 1.2 m"]
     assert spring == pytest.approx(100.0, rel=0.2)
 
 
@@ -55,9 +55,9 @@ def test_parameter_id_corrects_a_wrong_added_mass():
     from dataclasses import replace
     wrong = replace(truth, attachments=()).with_mass(truth.length, 0.13)  # 30% too heavy
     out = parameter_only(measured, wrong, truth=truth)
-    found = out["parameters"]["mass at 1.2 m"]
+    found = out.parameters["mass at 1.2 m"]
     assert abs(found - 0.1) < 0.5 * abs(0.13 - 0.1)  # at least half the error removed
-    assert out["EF"] < out["EF_apriori"]
+    assert out.errors["EF"] < out.errors["EF_apriori"]
 
 
 def test_tracker_keeps_searches_and_journals(tmp_path):
