@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass, field
+import uuid
+from contextlib import contextmanager
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +17,8 @@ from search.net import discrimination_net
 from search.objectives import modal_objective
 from search.strategies import best_first, exhaustive, hill_climb
 
-__all__ = ["DEFAULT_THRESHOLD", "STRATEGIES", "ModelIdentification", "check_sensors", "describe",
+__all__ = ["DEFAULT_THRESHOLD", "STRATEGIES", "Estimate", "ModelIdentification", "apriori_beam",
+           "check_sensors", "describe",
            "identify_model", "load_space", "root_of"]
 
 log = logging.getLogger(__name__)
@@ -107,15 +110,62 @@ def _has_mass(frame):
         return False
 
 
+def apriori_beam(frame, added_mass=None):
+    """The identified model's beam with its added mass replaced by the estimate
+    ``{"mass": kg, "position": m}`` (position None: the model's own)."""
+    beam = frame.get("beam")
+    if not added_mass:
+        return beam
+    others = tuple(a for a in beam.attachments if a.mass == 0)
+    default = [a for a in beam.attachments if a.mass > 0]
+    where = added_mass["position"]
+    if where is None:
+        where = default[0].position if default else beam.length
+    return replace(beam, attachments=others).with_mass(float(where), float(added_mass["mass"]))
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """A model of the space at the continuous parameters estimated from one measurement
+    (its added mass and position): the one value an estimate is held as.  Its frame (a
+    transient child of the model's prototype) and its beam follow from it."""
+
+    model: str
+    added_mass: dict | None = None  # {"mass": kg, "position": m or None}
+
+    def slots(self, kb):
+        if not self.added_mass:
+            return {}
+        out = {"added_mass": self.added_mass["mass"]}
+        if self.added_mass.get("position") is not None:
+            out["mass_position_fraction"] = (self.added_mass["position"]
+                                             / kb[self.model].get("length"))
+        return out
+
+    @contextmanager
+    def frame(self, kb):
+        """The estimate as a transient child frame of its model (demons and methods answer
+        as for the model, with the estimated values); removed afterwards."""
+        name = f"{self.model}~estimate~{uuid.uuid4().hex[:12]}"
+        child = kb.create(name, [self.model], slots=self.slots(kb) | {"in_space": False})
+        try:
+            yield child
+        finally:
+            kb.delete(child.name)
+
+    def beam(self, kb):
+        """The estimate's beam: the model's, its added mass replaced by the estimate."""
+        return apriori_beam(kb[self.model], self.added_mass)
+
+
 class EstimatedObjective:
     """J of a model evaluated with its heuristic estimates: a model with an added mass is
     judged with the mass and position the paper's heuristics read off the measurement
-    (eq. 61, node shift), not with its prototype values.  The estimated models are
-    transient child frames, removed by :meth:`close`."""
+    (eq. 61, node shift), not with its prototype values, each an :class:`Estimate`."""
 
     def __init__(self, kb, measured, objective):
         self.kb, self.measured, self.objective = kb, measured, objective
-        self.estimates, self._made = {}, []
+        self.estimates = {}
 
     def __call__(self, frame):
         if not _has_mass(frame):
@@ -123,19 +173,10 @@ class EstimatedObjective:
         mass, where = _estimate(frame, self.measured)
         if self.measured.shapes is None and frame.get("right") != "free":
             mass = _fit_mass(frame, self.measured, self.objective, self.kb)
-        self.estimates[frame.name] = {"mass": mass, "position": where}
-        slots = {"added_mass": mass, "in_space": False}
-        if where is not None:
-            slots["mass_position_fraction"] = where / frame.get("length")
-        child = self.kb.create(f"{frame.name}~estimated~{len(self._made)}", [frame],
-                               slots=slots)
-        self._made.append(child.name)
-        return self.objective(child)
-
-    def close(self):
-        for name in reversed(self._made):
-            self.kb.delete(name)
-        self._made.clear()
+        estimate = Estimate(frame.name, {"mass": mass, "position": where})
+        self.estimates[frame.name] = estimate.added_mass
+        with estimate.frame(self.kb) as child:
+            return self.objective(child)
 
 
 @dataclass(frozen=True)
@@ -215,11 +256,8 @@ def identify_model(measured, space="beam", *, strategy="best-first",
     options = {"threshold": threshold, "executor": executor}
     if strategy != "exhaustive" and previous is not None:
         options["previous"] = previous
-    try:
-        result = STRATEGIES[strategy](net, J, **options)
-        equivalent = _equivalent(net, result, J, threshold, measured)
-    finally:
-        J.close()
+    result = STRATEGIES[strategy](net, J, **options)
+    equivalent = _equivalent(net, result, J, threshold, measured)
     boundary, added = describe(result.frame, measured, J.estimates)
     log.info("identified %s (J = %.4g, C = %d)", result.name, result.J, result.evaluations)
     if equivalent:

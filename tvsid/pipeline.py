@@ -10,7 +10,7 @@ uniform mesh of 21 elements, 44 DOFs.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -18,7 +18,7 @@ from gap import diagnose
 from models.beam import assemble
 from paramid import EquationError, ParamIdError, ef, guyan
 
-from .modelid import DEFAULT_THRESHOLD, ModelIdentification, identify_model
+from .modelid import DEFAULT_THRESHOLD, ModelIdentification, apriori_beam, identify_model
 
 __all__ = ["PENALTY", "Identification", "ParameterEstimate", "apriori_beam", "common_fe",
            "errors", "identify", "parameter_only"]
@@ -91,20 +91,6 @@ def common_fe(beam, positions, *, also=(), nodes=None):
     # a sensor a little off its node (paper positions are rounded to 4 digits) is read
     # at the node
     return fe, dofs
-
-
-def apriori_beam(frame, added_mass=None):
-    """The identified model's beam with its added mass replaced by the estimate
-    ``{"mass": kg, "position": m}`` (position None: the model's own)."""
-    beam = frame.get("beam")
-    if not added_mass:
-        return beam
-    others = tuple(a for a in beam.attachments if a.mass == 0)
-    default = [a for a in beam.attachments if a.mass > 0]
-    where = added_mass["position"]
-    if where is None:
-        where = default[0].position if default else beam.length
-    return replace(beam, attachments=others).with_mass(float(where), float(added_mass["mass"]))
 
 
 def _paramid(measured, beam, identifier, also=()):

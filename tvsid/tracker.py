@@ -27,8 +27,8 @@ from paramid import ParamIdError
 from search.objectives import modal_objective
 
 from .errors import JournalError
-from .modelid import DEFAULT_THRESHOLD, check_sensors, describe, load_space, root_of
-from .pipeline import apriori_beam, identify, parameter_only
+from .modelid import DEFAULT_THRESHOLD, Estimate, check_sensors, describe, load_space, root_of
+from .pipeline import identify, parameter_only
 
 __all__ = ["Journal", "Tracker", "file_identity", "read_journal", "track_files"]
 
@@ -246,7 +246,7 @@ class Tracker:
         self.executor = executor
         self.noise = {"noise_freq": noise_freq, "noise_shape": noise_shape}
         self.kb = load_space(space)
-        self.current = None  # a frame: the identified model with its estimates
+        self.current = None  # an Estimate: the identified model at its estimated values
         self.records = []
         if journal is not None and not isinstance(journal, Journal):
             journal = Journal(journal, self.header(**(run or {})), resume=resume)
@@ -284,17 +284,9 @@ class Tracker:
         return len(self.records)
 
     def _adopt(self, model, added):
-        """Make the identified model, with its estimated added mass, the current model: a
-        child frame of the model's frame that overrides the mass and its position."""
-        if "current" in self.kb:
-            self.kb.delete("current")
-        base = self.kb[model]
-        slots = {"in_space": False}
-        if added:
-            slots["added_mass"] = added["mass"]
-            if added.get("position") is not None:
-                slots["mass_position_fraction"] = added["position"] / base.get("length")
-        self.current = self.kb.create("current", [base], slots=slots)
+        """Make the identified model, at its estimated added mass, the current model (a
+        value: nothing is written into the knowledge base)."""
+        self.current = Estimate(model, added)
 
     def step(self, measured, *, time_s=None, file=None, truth=None, source=None):
         """One epoch: returns (and journals) its record.
@@ -310,21 +302,19 @@ class Tracker:
         j_current = None
         if self.current is not None:
             check_sensors(root_of(self.kb), measured)
-            base = self.current.parents[0]
-            boundary, added = describe(base, measured)
-            self._adopt(base.name, added)  # the current model at this epoch's estimate
-            j_current = modal_objective(measured)(self.current)
+            name = self.current.model
+            boundary, added = describe(self.kb[name], measured)
+            current = Estimate(name, added)  # the current model at this epoch's estimate
+            with current.frame(self.kb) as frame:
+                j_current = modal_objective(measured)(frame)
             kept = j_current <= self.threshold
         if kept:
-            estimate = parameter_only(measured, apriori_beam(self.current, added),
-                                      truth=truth)
-            out = {"model": base.name, "boundary": boundary, "added_mass": added,
+            self.current = current
+            estimate = parameter_only(measured, current.beam(self.kb), truth=truth)
+            out = {"model": name, "boundary": boundary, "added_mass": added,
                    "J": j_current, "evaluations": 1, "exact": True, "searched": False,
-                   "path": [base.name]}
+                   "path": [name]}
         else:
-            if "current" in self.kb:  # expunge the previous model from the root
-                self.kb.delete("current")
-                self.current = None
             res = identify(measured, self.space, strategy=self.strategy,
                            threshold=self.threshold, truth=truth, kb=self.kb,
                            executor=self.executor, **self.noise)

@@ -83,7 +83,7 @@ def test_resume_after_a_torn_write(tmp_path):
     journal.write_text(text[: len(text) - 40])  # killed in the middle of record 3
     resumed = Tracker(journal=journal, resume=True)
     assert resumed.done == 2  # record 3 was torn: redone
-    assert resumed.current is not None and resumed.current.parents[0].name == "cantilever"
+    assert resumed.current is not None and resumed.current.model == "cantilever"
     for t, _, _, _, m in epochs[resumed.done:]:
         resumed.step(m, time_s=t)
     records, _ = read_journal(journal)
