@@ -36,6 +36,11 @@ def best(stmt, env, number):
 
 
 def run(depths=(1, 5, 20), number=200_000):
+    # a discarded warm-up: the first timings of a run (CPU clock ramping up, caches cold)
+    # came out 1.5x slow for frames and Python alike, and skewed the first depth's ratio
+    root, leaf, _, obj = chains(depths[0])
+    for stmt in ("leaf.get('x')", "obj.x"):
+        best(stmt, {"leaf": leaf, "obj": obj}, number)
     rows = []
     for depth in depths:
         root, leaf, root_cls, obj = chains(depth)

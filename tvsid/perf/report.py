@@ -42,7 +42,7 @@ def run_report(parts=PARTS, progress=None, workers=2):
         return out
 
     if "frames" in parts:
-        fr = timed("frames", lambda: frames.run(number=50_000))
+        fr = timed("frames", lambda: frames.run(number=200_000))  # shorter runs: noise
         for r in fr["rows"]:
             table.append(_row("frames", f"warm inherited read, depth {r['depth']}",
                               r["warm_frame_ns"], "ns", "Python attribute read, same depth",
