@@ -46,8 +46,9 @@ def test_frequency_only_data_reports_the_models_it_cannot_tell_apart():
     """One frequency of a supported beam, with or without a mass: both explain it (was:
     "supported", exact, alone)."""
     plain = _off_prototype(left="pinned", right="pinned")
-    for truth in (plain, plain.with_mass(0.35 * plain.length, 0.25 * plain.mass)):
-        out = identify_model(ModalData(transfer_frequencies(truth, 1)), "beam")
+    for k, truth in enumerate((plain, plain.with_mass(0.35 * plain.length, 0.25 * plain.mass))):
+        f = corrupt(ModalData(transfer_frequencies(truth, 1)), 1, seed=k)  # 1% noise
+        out = identify_model(f, "beam")
         assert out.model == "supported" and out.equivalent == ["supported_added_mass"]
     with_shapes = transfer_modal_data(plain, 5, np.asarray(SENSOR_FRACTIONS) * plain.length)
     assert identify_model(corrupt(with_shapes, 2, seed=1), "beam").equivalent == []

@@ -26,10 +26,15 @@ def _measured(beam, seed):
     return corrupt(transfer_modal_data(beam, 5, x), 2, seed=seed)
 
 
+def _off(spec):
+    """The paper's beam off the prototype's values: E 0.4% up."""
+    return Beam(**(spec | {"youngs_modulus": spec["youngs_modulus"] * 1.004}))
+
+
 @pytest.fixture
 def stream(tmp_path):
     # off the prototype's values: E 0.4% up, a 0.12 kg tip mass (the prototype's is 0.1)
-    base = Beam(**(PAPER_BEAM | {"youngs_modulus": PAPER_BEAM["youngs_modulus"] * 1.004}))
+    base = _off(PAPER_BEAM)
     d = tmp_path / "bridge"
     d.mkdir()
     for i, b in enumerate([base, base, base.with_mass(base.length, 0.12)]):
@@ -105,7 +110,7 @@ def test_resume_after_a_skipped_last_record(stream, tmp_path):
     (stream / "e3.json").write_text("not json")
     records = _track(stream, j)
     assert records[-1]["status"] == "unreadable"
-    base = Beam(**PAPER_BEAM).with_mass(PAPER_BEAM["length"], 0.12)
+    base = _off(PAPER_BEAM).with_mass(PAPER_BEAM["length"], 0.12)
     write_modal(_measured(base, seed=9), stream / "e4.json")  # a new epoch arrives
     more = _track(stream, j, resume=True)
     assert [r["epoch"] for r in more] == [5] and more[0]["model"] == "cantilever_tip_mass"
@@ -183,9 +188,9 @@ def test_a_kept_epoch_is_judged_on_its_own_estimate(stream, tmp_path):
     """J, model and parameters of a kept epoch come from one estimate: J recomputed on
     the model with the recorded added mass is the recorded J (it was the previous
     epoch's estimate's J beside this epoch's identification)."""
-    base = Beam(**PAPER_BEAM)
+    base = _off(PAPER_BEAM)  # and masses off the prototype's 0.1 kg
     ms = [_measured(base.with_mass(base.length, m), seed=s) for s, m in
-          [(1, 0.10), (2, 0.16)]]
+          [(1, 0.11), (2, 0.16)]]
     with Tracker() as t:
         t.step(ms[0])
         rec = t.step(ms[1])
