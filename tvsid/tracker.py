@@ -162,6 +162,10 @@ class Journal:
                     log.warning("%s: torn last record cut off; that epoch is redone",
                                 self.path)
                     os.truncate(self.path, good)
+            elif os.fstat(self._fh.fileno()).st_size:  # made by another run meanwhile
+                existed = True  # theirs: never removed, never written
+                raise JournalError(f"{self.path}: another tracker created this journal "
+                                   f"while this one started; it is left as it is")
             else:
                 self._append(header | {"created": time.strftime("%Y-%m-%dT%H:%M:%S%z")})
         except BaseException:

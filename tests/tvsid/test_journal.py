@@ -210,3 +210,25 @@ def test_files_written_keep_the_users_umask(stream, tmp_path):
         os.umask(old)
     for name in ("m.json", "j.jsonl"):
         assert stat.S_IMODE((tmp_path / name).stat().st_mode) == 0o640  # mkstemp gave 0600
+
+
+def test_a_journal_another_tracker_creates_meanwhile_is_left_alone(tmp_path, monkeypatch):
+    """The file did not exist when checked, but another run wrote its journal before this
+    one opened and locked it: refused, and that journal is left byte for byte (this run's
+    header would have been appended to it)."""
+    import builtins
+
+    import tvsid.tracker as tracker
+
+    j = tmp_path / "j.jsonl"
+    theirs = json.dumps({"tvsid_journal": 1, "space": "elsewhere"}) + "\n"
+
+    def racing_open(path, mode="r", *args, **kwargs):
+        if str(path) == str(j) and mode == "ab" and not j.exists():
+            j.write_text(theirs)  # the other run, between the check and the open
+        return builtins.open(path, mode, *args, **kwargs)
+
+    monkeypatch.setattr(tracker, "open", racing_open, raising=False)
+    with pytest.raises(JournalError, match="another tracker created this journal"):
+        Journal(j, {"tvsid_journal": 1, "space": "beam"})
+    assert j.read_text() == theirs
