@@ -62,6 +62,10 @@ class ModalData:
     positions: np.ndarray | None = None
     damping_ratios: np.ndarray | None = None
     source: str = "<data>"
+    # the measurement's noise when it is known (DESIGN.md's JSON keys): per mode, the
+    # frequency's standard deviation in Hz and the shape's relative to its largest entry
+    frequency_std: np.ndarray | None = None
+    shape_std: np.ndarray | None = None
 
     def __post_init__(self):
         src = self.source
@@ -109,6 +113,15 @@ class ModalData:
                 raise ModalDataError(f"{src}: damping ratios must be {f.size} finite values "
                                      f">= 0, got {z.tolist()}")
             object.__setattr__(self, "damping_ratios", _frozen(z))
+        for name in ("frequency_std", "shape_std"):
+            v = getattr(self, name)
+            if v is None:
+                continue
+            v = np.asarray(v, dtype=float).ravel()
+            if v.size != f.size or not np.all(np.isfinite(v)) or np.any(v <= 0):
+                raise ModalDataError(f"{src}: {name} must be {f.size} finite values > 0 (one "
+                                     f"per mode), got {v.tolist()}")
+            object.__setattr__(self, name, _frozen(v))
 
     @property
     def n_modes(self):
@@ -140,7 +153,8 @@ class ModalData:
             return (a is None and b is None) or (
                 a is not None and b is not None and a.shape == b.shape and np.array_equal(a, b))
         return all(same(getattr(self, k), getattr(other, k)) for k in
-                   ("frequencies_hz", "shapes", "positions", "damping_ratios"))
+                   ("frequencies_hz", "shapes", "positions", "damping_ratios",
+                    "frequency_std", "shape_std"))
 
     def unresolvable_warning(self):
         """A sentence when the shapes cannot tell every mode apart (more modes than
@@ -170,14 +184,17 @@ class ModalData:
         return self._with(
             frequencies_hz=self.frequencies_hz[idx],
             shapes=None if self.shapes is None else self.shapes[:, idx],
-            damping_ratios=None if self.damping_ratios is None else self.damping_ratios[idx])
+            damping_ratios=None if self.damping_ratios is None else self.damping_ratios[idx],
+            frequency_std=None if self.frequency_std is None else self.frequency_std[idx],
+            shape_std=None if self.shape_std is None else self.shape_std[idx])
 
     def without_shapes(self):
         return self._with(shapes=None)
 
     def _with(self, **changes):
         fields = {k: getattr(self, k) for k in
-                  ("frequencies_hz", "shapes", "positions", "damping_ratios", "source")}
+                  ("frequencies_hz", "shapes", "positions", "damping_ratios", "source",
+                   "frequency_std", "shape_std")}
         return ModalData(**(fields | changes))
 
     def to_dict(self):
@@ -189,6 +206,9 @@ class ModalData:
             out["shapes"] = self.shapes.T.tolist()  # one list per mode
         if self.damping_ratios is not None:
             out["damping_ratios"] = self.damping_ratios.tolist()
+        for name in ("frequency_std", "shape_std"):
+            if getattr(self, name) is not None:
+                out[name] = getattr(self, name).tolist()
         return out
 
 

@@ -6,7 +6,9 @@ in its header and values per node (``r1``..``r3`` translations x, y, z; ``r4``..
 rotations).  The transverse component is taken (``component``, default 3: z).
 
 JSON (DESIGN.md): ``{"frequencies_hz": [...], "positions": [...], "shapes": [[mode 1 at
-each position], ...]}``; ``shapes`` may be left out (frequency-only data).
+each position], ...]}``; ``shapes`` may be left out (frequency-only data); optional
+``frequency_std`` (Hz, per mode) and ``shape_std`` (per mode, relative to the largest
+entry), the measurement's noise when it is known.
 
 Every problem is a :class:`ModalDataError` naming the file.
 """
@@ -103,7 +105,8 @@ def read_json(path):
     data = _parse(path, json.loads, "JSON")
     if not isinstance(data, dict) or "frequencies_hz" not in data:
         raise ModalDataError(f"{path}: expected an object with 'frequencies_hz'")
-    unknown = set(data) - {"frequencies_hz", "positions", "shapes", "damping_ratios"}
+    unknown = set(data) - {"frequencies_hz", "positions", "shapes", "damping_ratios",
+                           "frequency_std", "shape_std"}
     if unknown:
         raise ModalDataError(f"{path}: unknown keys {sorted(unknown)}")
     f = _numbers(data["frequencies_hz"], "frequencies_hz", path, 1)
@@ -118,7 +121,11 @@ def read_json(path):
         shapes = s.T
     z = (_numbers(data["damping_ratios"], "damping_ratios", path, 1)
          if "damping_ratios" in data else None)
-    return ModalData(f, shapes, x, z, source=str(path))
+    noise = {k: _numbers(data[k], k, path, 1) for k in ("frequency_std", "shape_std")
+             if k in data}
+    if "shape_std" in noise and shapes is None:
+        raise ModalDataError(f"{path}: 'shape_std' given without 'shapes'")
+    return ModalData(f, shapes, x, z, source=str(path), **noise)
 
 
 def _atomic_write(path, write):

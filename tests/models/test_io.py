@@ -144,3 +144,28 @@ def test_bad_values_in_uff(tmp_path, edit, message):
     path = _uff_with(tmp_path, SIMPLE, edit)
     with pytest.raises(ModalDataError, match=f"m.uff: .*{message}"):
         read_modal(path)
+
+
+def test_json_carries_the_measurements_noise(tmp_path):
+    """DESIGN.md's optional JSON keys frequency_std (Hz) and shape_std (relative), per
+    mode: read, kept through select, written back (they were refused as unknown keys)."""
+    import json
+
+    from models.measured.io import read_json, write_json
+    from models.modal import ModalDataError
+
+    data = {"frequencies_hz": [2.7, 16.9, 47.4], "positions": [0.0, 0.6, 1.2],
+            "shapes": [[0.0, 0.3, 1.0], [0.0, -0.8, 1.0], [0.0, 0.6, 1.0]],
+            "frequency_std": [0.01, 0.05, 0.2], "shape_std": [0.02, 0.03, 0.05]}
+    path = tmp_path / "m.json"
+    path.write_text(json.dumps(data))
+    md = read_json(path)
+    assert md.frequency_std.tolist() == [0.01, 0.05, 0.2]
+    assert md.select([0, 2]).shape_std.tolist() == [0.02, 0.05]
+    write_json(md, tmp_path / "back.json")
+    assert read_json(tmp_path / "back.json") == md
+    for bad in ({"frequency_std": [0.01, 0.0, 0.2]}, {"frequency_std": [0.01, 0.05]},
+                {"shape_std": [0.02, True, 0.05]}, {"shapes": None}):
+        path.write_text(json.dumps({k: v for k, v in (data | bad).items() if v is not None}))
+        with pytest.raises(ModalDataError, match="m.json"):
+            read_json(path)
