@@ -86,13 +86,8 @@ def _fit_mass(frame, measured, objective, kb):
     def J(mass):
         mass = float(round(mass, 12))
         if mass not in cache:
-            child = kb.create(f"{frame.name}~fit~{len(cache)}", [frame],
-                              slots={"added_mass": max(mass, 1e-12) if mass else 0.0,
-                                     "in_space": False})
-            try:
+            with Estimate(frame.name, {"mass": mass, "position": None}).frame(kb) as child:
                 cache[mass] = float(objective(child))
-            finally:
-                kb.delete(child.name)
         return cache[mass]
 
     grid = np.concatenate([[0.0], beam_mass * np.geomspace(1e-3, 2.0, 24)])

@@ -214,7 +214,7 @@ def _set(kb, frame, slot, value):
     return child
 
 
-def _parameter_bounds(kb, net, truth, measured, dh_by_level):
+def _parameter_bounds(kb, truth, measured, dh_by_level):
     """Eqs. (46)-(48) for the true model's continuous parameters: the largest error
     delta_b for which |J(theta + d) - J(theta)| < Delta-h*/2 at the model's level, and
     eq. (47) just inside it (every error raises J)."""
@@ -309,7 +309,7 @@ def theory(trials=20, noise_percent=10.0, seed=0):
         if truth in ("cantilever_tip_mass", "supported_added_mass"):
             clean = modal_objective(exact)
             dh = {s.level: s.dh_star for s in separations(net, clean)}
-            bounds += _parameter_bounds(kb, net, truth, exact, dh)
+            bounds += _parameter_bounds(kb, truth, exact, dh)
     return {"noise_percent": noise_percent, "trials": trials, "seed": seed, "rows": rows,
             "parameter_bounds": bounds, "discussion": _discussion(rows, noise_percent)}
 

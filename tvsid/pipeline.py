@@ -132,10 +132,6 @@ class ParameterEstimate:
     def EF(self):  # noqa: N802 - the paper's name (eq. 62)
         return self.errors.get("EF")
 
-    def to_dict(self):
-        return {"parameters": {k: float(v) for k, v in self.parameters.items()},
-                "residual": self.residual, **self.errors}
-
 
 @dataclass(frozen=True, eq=False)
 class Identification(ModelIdentification):

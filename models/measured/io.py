@@ -128,13 +128,9 @@ def read_json(path):
     return ModalData(f, shapes, x, z, source=str(path), **noise)
 
 
-def _atomic_write(path, write):
-    """The whole file or nothing, with the user's umask; errors name ``path``."""
-    atomic_write(path, write, error=ModalDataError)
-
-
 def write_json(modal, path):
-    _atomic_write(path, lambda tmp: Path(tmp).write_text(json.dumps(modal.to_dict(), indent=1)))
+    atomic_write(path, lambda tmp: Path(tmp).write_text(json.dumps(modal.to_dict(), indent=1)),
+                 error=ModalDataError)
 
 
 # -- UFF ----------------------------------------------------------------------------------
@@ -226,7 +222,7 @@ def write_uff(modal, path, *, node_numbers=None):
     def write(tmp):
         pyuff.UFF(tmp).write_sets(sets, mode="overwrite")
 
-    _atomic_write(path, write)
+    atomic_write(path, write, error=ModalDataError)
 
 
 BEAM_KEYS = {"length", "width", "height", "youngs_modulus", "density", "poisson_ratio",

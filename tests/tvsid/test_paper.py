@@ -72,6 +72,10 @@ def test_paper_theory_json_per_node_verdicts_and_bounds(capsys):
 
 
 def test_paper_fig10_json_has_every_structure_with_spread(capsys, tmp_path):
+    """Fig. 10 as the paper ran it, and labelled so in its JSON ("truth"): each in-space
+    truth is a candidate at its prototype values (transfer-matrix response, 10% noise),
+    an inverse-crime setup kept for the reproduction; the off-prototype identification
+    tests are in test_correctness.py.  ClSpring lies outside the space."""
     assert main(["paper", "fig10", "--trials", "2", "--json", "--plot", str(tmp_path)]) == 0
     data = json.loads(capsys.readouterr().out)
     rows = {r["structure"]: r for r in data["rows"]}
