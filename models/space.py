@@ -272,10 +272,28 @@ def beam_space(*, n_modes=5, n_elements=40, beam=None):
     root.define_method("fe_model", fe_model_method)
     for name, (parent, slots) in MODELS.items():
         kb.create(name, parents=[parent], slots=slots)
+    # the continuous parameters of the models that have them, with physical bounds: a
+    # model is judged at its best fit inside them (search.stats); a mass of zero is the
+    # parent model, so a child never fits worse than its parent
+    beam_mass = _beam_mass(common)
+    kb["cantilever_tip_mass"].put("continuous", [["added_mass", 0.0, 2.0 * beam_mass]])
+    kb["supported_added_mass"].put("continuous", [["added_mass", 0.0, 2.0 * beam_mass],
+                                                  ["mass_position_fraction", 0.02, 0.98]])
+    k_tip = 3 * _ei(common) / common["length"] ** 3  # N/m: the cantilever's tip stiffness
+    kb["clamped_spring_supported"].put("continuous",
+                                       [["right_spring", 1e-2 * k_tip, 1e3 * k_tip, "log"]])
     kb["cantilever_tip_mass"].define("tip_mass_alpha", if_needed=alpha_demon)
     kb["cantilever_tip_mass"].define_method("estimate_mass", _tip_estimate_pair)
     kb["supported_added_mass"].define_method("estimate_mass", estimate_location)
     return kb
+
+
+def _beam_mass(common):
+    return common["density"] * common["width"] * common["height"] * common["length"]
+
+
+def _ei(common):
+    return common["youngs_modulus"] * common["width"] * common["height"] ** 3 / 12
 
 
 def _tip_estimate_pair(frame, call_next, measured):

@@ -40,6 +40,14 @@ def _positive(text):
     return _number(text, strict=True)
 
 
+def _probability(text):
+    p = _number(text, strict=True)
+    if not p < 1:
+        raise argparse.ArgumentTypeError(f"expected a significance level between 0 and 1, "
+                                         f"got {text!r}")
+    return p
+
+
 def _count(text):
     try:
         n = int(text)
@@ -86,6 +94,8 @@ def _demo(args):
     return result, format_demo
 
 
+# the gap diagnosis's default noise (relative frequency, shape) until it estimates its own
+GAP_NOISE = (0.005, 0.05)
 MEASURED = ("modal data (.uff/.unv datasets 15 + 55, or .json), or a UFF file of FRFs "
             "(dataset 58), whose modes are extracted first")
 
@@ -124,8 +134,10 @@ def _gap(args):
     beam = read_beam(args.beam)
     measured = _read_measured(args.measured, args)
     with executor(args.scheduler, args.workers) as ex:
-        d = diagnose(beam, measured, holdout=args.holdout, noise_freq=args.noise_freq,
-                     noise_shape=args.noise_shape, executor=ex)
+        d = diagnose(beam, measured, holdout=args.holdout,
+                     noise_freq=GAP_NOISE[0] if args.noise_freq is None else args.noise_freq,
+                     noise_shape=GAP_NOISE[1] if args.noise_shape is None else args.noise_shape,
+                     executor=ex)
     if args.plot:
         path = plot_diagnosis(d, args.plot)
         print(f"tvsid gap: plots written to {path}", file=sys.stderr)
@@ -191,6 +203,7 @@ def _track(args):
                 [journal.with_name(f"{journal.stem}-{n}{journal.suffix}") for n in names])
     options = {"space": args.space, "threshold": args.threshold, "resume": args.resume,
                "noise_freq": args.noise_freq, "noise_shape": args.noise_shape,
+               "kind": args.objective, "alpha": args.alpha,
                "read": partial(read_modal, band=args.band, n_modes=args.modes)}
     several = len(streams) > 1
     held = []  # skip messages, held until an epoch succeeds (none may: then one line)
@@ -209,8 +222,10 @@ def _track(args):
             print(json.dumps(rec), flush=True)
         elif "error" not in rec:
             who = f"{name:<12} " if name is not None else ""
+            prob = (rec.get("probabilities") or {}).get(rec["model"])
+            p = "" if prob is None else f" P={prob:.2f}"
             tqdm.write(f"{who}{rec['epoch']:>3} {Path(path).name:<30} {rec['model']:<24} "
-                       f"J={rec['J']:.4f} C={rec['evaluations']} "
+                       f"J={rec['J']:.4g}{p} C={rec['evaluations']} "
                        f"{'searched' if rec['searched'] else 'kept'}", file=sys.stdout)
 
     def flush():
@@ -303,7 +318,8 @@ def _identify(args):
     with executor(args.scheduler, args.workers) as ex:
         # frequencies alone: the model, not the matrices (gap and parameters null)
         out = identify(measured, args.space, strategy=args.strategy, threshold=args.threshold,
-                       noise_freq=args.noise_freq, noise_shape=args.noise_shape, executor=ex)
+                       noise_freq=args.noise_freq, noise_shape=args.noise_shape, executor=ex,
+                       kind=args.objective, alpha=args.alpha)
     return out.to_dict(), format_identification
 
 
@@ -331,10 +347,14 @@ def _dask_args(parser):
 
 def _noise_args(parser):
     """The stated measurement noise, which the gap diagnosis measures gaps against."""
-    parser.add_argument("--noise-freq", type=_positive, default=0.005,
-                        help="relative frequency noise of the measurement (default 0.005)")
-    parser.add_argument("--noise-shape", type=_positive, default=0.05,
-                        help="relative mode-shape noise (default 0.05)")
+    parser.add_argument("--noise-freq", type=_positive, default=None,
+                        help="relative standard deviation of the measured frequencies "
+                             "(default: the file's frequency_std, else estimated from the "
+                             "data; tvsid gap: 0.005)")
+    parser.add_argument("--noise-shape", type=_positive, default=None,
+                        help="relative standard deviation of the mode-shape entries, of "
+                             "each mode's largest (default: the file's shape_std, else "
+                             "estimated; tvsid gap: 0.05)")
 
 
 def _json(parser, help="print JSON on stdout (and nothing else there)"):
@@ -348,8 +368,16 @@ def _space(parser):
 
 def _threshold(what):
     def add(parser):
+        parser.add_argument("--objective", default="chi2", choices=["chi2", "relative"],
+                            help="chi2: each model at its best fit against the noise, with "
+                                 "probabilities (default); relative: the paper's J (eq. 29) "
+                                 "and --threshold")
+        parser.add_argument("--alpha", type=_probability, default=0.01,
+                            help=f"significance at which {what}: its fit passes the "
+                                 f"chi-square test (default 0.01)")
         parser.add_argument("--threshold", type=_nonnegative, default=None,
-                            help=f"J at or below which {what} (default 0.2)")
+                            help=f"--objective relative: J at or below which {what} "
+                                 f"(default 0.2)")
     return add
 
 

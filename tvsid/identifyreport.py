@@ -1,24 +1,69 @@
 """``tvsid identify``: the identification as text."""
 
-__all__ = ["format_identification"]
+__all__ = ["format_identification", "format_noise"]
+
+
+def _pm(value, std, unit):
+    if std is None:
+        return f"{value:.4g} {unit}"
+    return f"{value:.4g} ± {std:.2g} {unit}"
+
+
+def format_noise(noise):
+    """One line: the noise levels used and where they came from."""
+    if noise is None:
+        return None
+    parts = [f"frequencies {100 * noise['freq']:.3g}%"]
+    if noise.get("shape") is not None:
+        parts.append(f"shapes {100 * noise['shape']:.3g}%")
+    source = {"file": "from the file", "stated": "as stated",
+              "estimated": (f"estimated from the residual of {noise.get('model')} "
+                            f"({noise.get('dof', 0):.0f} dof)")}[noise["source"]]
+    return f"noise:       {', '.join(parts)} (standard deviations, {source})"
 
 
 def format_identification(out):
-    """The model, its boundary and added mass, J and C, the equivalent models and the gap
-    (the keys of ``tvsid identify --json``)."""
+    """The model, its boundary and added mass, its goodness of fit and probability, C, the
+    equivalent models and the gap (the keys of ``tvsid identify --json``)."""
     added = out["added_mass"]
-    mass = ("none" if added is None else f"{added['mass']:.4g} kg at "
-            + ("an unknown position" if added["position"] is None
-               else f"{added['position']:.4g} m"))
-    note = "" if out["exact"] else f"  (best, not exact: J above {out['threshold']:g})"
+    mass = "none"
+    if added is not None:
+        mass = _pm(added["mass"], added.get("mass_std"), "kg") + " at " + (
+            "an unknown position" if added["position"] is None
+            else _pm(added["position"], added.get("position_std"), "m"))
+    statistical = out.get("chi2") is not None
+    if statistical:
+        note = "" if out["exact"] else (f"  (best, not exact: its fit fails the chi-square "
+                                        f"test, p = {out['p_value']:.2g} < {out['alpha']:g})")
+    else:
+        note = "" if out["exact"] else f"  (best, not exact: J above {out['threshold']:g})"
     lines = [f"model:       {out['model']}{note}",
              f"boundary:    left {out['boundary']['left']}, right {out['boundary']['right']}",
-             f"added mass:  {mass}",
-             f"J = {out['J']:.4g} after {out['evaluations']} model evaluations "
-             f"({out['strategy']}); path: {' > '.join(out['path'])}"]
+             f"added mass:  {mass}"]
+    if statistical:
+        prob = out["probabilities"].get(out["model"], 0.0)
+        lines.append(format_noise(out["noise"]))
+        own = (out["noise"]["source"] == "estimated"
+               and out["noise"].get("model") == out["model"])
+        lines.append(f"fit:         chi2 = {out['chi2']:.4g} on {out['dof']} dof, "
+                     f"p = {out['p_value']:.3g}"
+                     + (" (the noise was read off this fit: not a test)" if own else ""))
+        others = sorted(((p, n) for n, p in out["probabilities"].items()
+                         if n != out["model"]), reverse=True)[:3]
+        lines.append(f"probability: {prob:.3f} over the {len(out['probabilities'])} models "
+                     f"evaluated" + ("; next: " + ", ".join(f"{n} {p:.3f}" for p, n in others)
+                                     if others else ""))
+        lines.append(f"C = {out['evaluations']} model evaluations ({out['strategy']}), "
+                     f"{out['fit_evaluations']} solver calls in the parameter fits; "
+                     f"path: {' > '.join(out['path'])}")
+    else:
+        lines.append(f"J = {out['J']:.4g} after {out['evaluations']} model evaluations "
+                     f"({out['strategy']}); path: {' > '.join(out['path'])}")
     if out.get("equivalent"):
+        why = ("each passes too, at posterior odds below 10" if statistical
+               else "each meets the threshold too")
         lines.append(f"equivalent:  {', '.join(out['equivalent'])} (the data cannot tell them "
-                     f"from {out['model']}: each meets the threshold too)")
+                     f"from {out['model']}: {why})")
     if out.get("gap"):
         g = out["gap"]
         where = "" if g["location"] is None else f" at {g['location']:.4g} m"

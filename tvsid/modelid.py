@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import math
 import uuid
 from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
@@ -14,10 +15,12 @@ from frames import KnowledgeBase, KnowledgeBaseError, SlotMissing
 from models.modal import ModalDataError
 from models.space import beam_space
 from search.net import discrimination_net
-from search.objectives import modal_objective
+from search.objectives import KINDS, _response, modal_objective
+from search.stats import ALPHA, fit, judge, noise_of
 from search.strategies import best_first, exhaustive, hill_climb
 
-__all__ = ["DEFAULT_THRESHOLD", "STRATEGIES", "Estimate", "ModelIdentification", "apriori_beam",
+__all__ = ["ALPHA", "DEFAULT_THRESHOLD", "OBJECTIVES", "STRATEGIES", "Estimate",
+           "StatisticalObjective", "ModelIdentification", "apriori_beam",
            "check_sensors", "describe",
            "identify_model", "load_space", "root_of"]
 
@@ -28,6 +31,9 @@ STRATEGIES = {"best-first": best_first, "hill-climb": hill_climb, "exhaustive": 
 # below 0.12 in 600 seeded trials (tests/search/test_paper_runs.py); ClSpring, outside
 # the space, stays above 0.35: 0.2 tells the two apart
 DEFAULT_THRESHOLD = 0.2
+# "chi2": the statistical judgement (search.stats); the others are eq. (29)'s J and its
+# kin, judged by the threshold (the paper's reproductions use "relative")
+OBJECTIVES = ("chi2", *KINDS)
 
 
 def load_space(space):
@@ -119,6 +125,18 @@ def apriori_beam(frame, added_mass=None):
     return replace(beam, attachments=others).with_mass(float(where), float(added_mass["mass"]))
 
 
+@contextmanager
+def transient(kb, model, slots):
+    """A child frame of ``model`` with ``slots`` set, outside the space, for the length of
+    a ``with`` block (a unique name, so concurrent evaluations never collide)."""
+    name = f"{model}~estimate~{uuid.uuid4().hex[:12]}"
+    child = kb.create(name, [model], slots=dict(slots) | {"in_space": False})
+    try:
+        yield child
+    finally:
+        kb.delete(child.name)
+
+
 @dataclass(frozen=True)
 class Estimate:
     """A model of the space at the continuous parameters estimated from one measurement
@@ -137,16 +155,10 @@ class Estimate:
                                              / kb[self.model].get("length"))
         return out
 
-    @contextmanager
     def frame(self, kb):
         """The estimate as a transient child frame of its model (demons and methods answer
         as for the model, with the estimated values); removed afterwards."""
-        name = f"{self.model}~estimate~{uuid.uuid4().hex[:12]}"
-        child = kb.create(name, [self.model], slots=self.slots(kb) | {"in_space": False})
-        try:
-            yield child
-        finally:
-            kb.delete(child.name)
+        return transient(kb, self.model, self.slots(kb))
 
     def beam(self, kb):
         """The estimate's beam: the model's, its added mass replaced by the estimate."""
@@ -174,6 +186,94 @@ class EstimatedObjective:
             return self.objective(child)
 
 
+def continuous_parameters(frame):
+    """A model frame's continuous parameters: its ``continuous`` slot, a list of
+    ``[slot, low, high]`` or ``[slot, low, high, "log"]`` in the slot's units (none when
+    it has no such slot)."""
+    try:
+        spec = frame.get("continuous")
+    except SlotMissing:
+        return []
+    out = []
+    for p in spec or ():
+        if (not isinstance(p, (list, tuple)) or len(p) not in (3, 4)
+                or not isinstance(p[0], str) or not all(isinstance(v, (int, float))
+                                                        for v in p[1:3])
+                or not p[1] < p[2] or (len(p) == 4 and (p[3] != "log" or p[1] <= 0))):
+            raise KnowledgeBaseError(f"frame {frame.name!r}: each 'continuous' entry must "
+                                     f"be [slot, low, high] or [slot, low, high, 'log'] with "
+                                     f"low < high (and low > 0 for log), got {p!r}")
+        out.append(tuple(p))
+    return out
+
+
+class StatisticalObjective:
+    """-2 ln(evidence) (BIC) of a model frame at its best-fit continuous parameters, the
+    measurement's noise weighing its residuals (:mod:`search.stats`).  The heuristics
+    (eq. 61, the node shift of Fig. 9) seed each fit, and so does the parent's point (a
+    mass of zero).  Each model is fitted once; the fits are kept by model name."""
+
+    def __init__(self, kb, measured, noise):
+        self.kb, self.measured, self.noise = kb, measured, noise
+        self.fits = {}
+
+    def seeds(self, frame, parameters):
+        names = [p[0] for p in parameters]
+        proto = {n: frame.get(n) for n in names}
+        seeds = [tuple(0.0 if n in ("added_mass",) else proto[n] for n in names)]
+        if "added_mass" in names and frame.understands("estimate_mass") and (
+                self.measured.shapes is not None or frame.get("right") == "free"):
+            mass, where = _estimate(frame, self.measured)
+            guess = dict(proto, added_mass=mass)
+            if where is not None and "mass_position_fraction" in names:
+                guess["mass_position_fraction"] = where / frame.get("length")
+            seeds.insert(0, tuple(guess[n] for n in names))
+            if "mass_position_fraction" in names:  # the mirror image: same frequencies
+                mirror = dict(guess, mass_position_fraction=1 - guess["mass_position_fraction"])
+                seeds.append(tuple(mirror[n] for n in names))
+        return seeds
+
+    def fit(self, frame):
+        if frame.name in self.fits:
+            return self.fits[frame.name]
+        parameters = continuous_parameters(frame)
+        names = [p[0] for p in parameters]
+        measured = self.measured
+
+        def evaluate(values):
+            if not values:
+                return _response(frame, "response", measured)
+            with transient(self.kb, frame.name, dict(zip(names, values, strict=True))) as c:
+                return _response(c, "response", measured)
+
+        result = fit(frame.name, evaluate, measured, self.noise, parameters,
+                     self.seeds(frame, parameters) if parameters else ())
+        self.fits[frame.name] = result
+        return result
+
+    def __call__(self, frame):
+        # unknown noise levels: provisionally the other's (or 1%); the judgement afterwards
+        # estimates them, and orders the models again
+        return self.fit(frame).bic(self.noise, self.measured)
+
+
+def added_mass_of(frame, fit, std=None):
+    """The added mass of a fitted model: ``{"mass": kg, "position": m, "mass_std",
+    "position_std"}`` (None for a model without one)."""
+    if "added_mass" not in fit.values:
+        return None
+    std = std or {}
+    L = frame.get("length")
+    if "mass_position_fraction" in fit.values:
+        where = fit.values["mass_position_fraction"] * L
+        p_std = std.get("mass_position_fraction")
+        p_std = None if p_std is None else p_std * L
+    else:
+        where, p_std = frame.get("mass_position_fraction") * L, None
+    return {"mass": fit.values["added_mass"], "position": float(where),
+            "mass_std": std.get("added_mass"), "position_std": p_std}
+
+
 @dataclass(frozen=True)
 class ModelIdentification:
     """Which model of the space a measurement is, and what the search cost.
@@ -193,11 +293,22 @@ class ModelIdentification:
     threshold: float
     searched: bool
     equivalent: list  # models the data cannot tell from this one
+    # the statistical judgement (None under the paper's threshold objectives)
+    noise: dict | None = None  # {"freq", "shape", "source", ...}
+    chi2: float | None = None
+    dof: int | None = None
+    p_value: float | None = None
+    probabilities: dict | None = None  # model -> posterior probability, over those evaluated
+    fit_evaluations: int = 0  # model calls of the parameter fits (not counted in C)
+    objective: str = "chi2"
+    alpha: float | None = None
     result: object = field(default=None, repr=False, compare=False)  # the SearchResult
     kb: object = field(default=None, repr=False, compare=False)
+    judgement: object = field(default=None, repr=False, compare=False)
 
     KEYS = ("model", "boundary", "added_mass", "J", "evaluations", "exact", "path",
-            "strategy", "threshold", "searched", "equivalent")
+            "strategy", "threshold", "searched", "equivalent", "noise", "chi2", "dof",
+            "p_value", "probabilities", "fit_evaluations", "objective", "alpha")
 
     def to_dict(self):
         return {k: getattr(self, k) for k in self.KEYS}
@@ -205,7 +316,7 @@ class ModelIdentification:
     @property
     def frame(self):
         """The identified model's frame."""
-        return self.result.frame
+        return self.kb[self.model]
 
 
 def describe(frame, measured, estimates=None):
@@ -226,27 +337,48 @@ def describe(frame, measured, estimates=None):
     return {"left": side("left"), "right": side("right")}, added
 
 
-def identify_model(measured, space="beam", *, strategy="best-first",
-                   threshold=DEFAULT_THRESHOLD, kind="relative", previous=None, kb=None,
-                   executor=None):
-    """Search the model space for the model that best matches ``measured``.
-
-    Returns a :class:`ModelIdentification`.  ``executor`` (any concurrent.futures Executor, a
-    Dask client's included) evaluates each expanded node's children concurrently.
-    """
-    if strategy not in STRATEGIES:
-        raise ValueError(f"unknown strategy {strategy!r}; expected one of {list(STRATEGIES)}")
-    threshold = DEFAULT_THRESHOLD if threshold is None else threshold
-    kb = kb if kb is not None else load_space(space)
+def space_net(kb):
+    """The discrimination net of a model space's knowledge base (its root's
+    ``net_parameters`` in search order)."""
     root = root_of(kb)
-    check_sensors(root, measured)
     try:
         parameters = [tuple(p) for p in root.get("net_parameters")]
     except SlotMissing:
         raise KnowledgeBaseError(f"model space root {root.name!r} has no 'net_parameters' "
                                  f"slot (the distinguishing parameters v_j in search "
                                  f"order)") from None
-    net = discrimination_net(kb, parameters, root=root.name)
+    return discrimination_net(kb, parameters, root=root.name)
+
+
+def identify_model(measured, space="beam", *, strategy="best-first",
+                   threshold=DEFAULT_THRESHOLD, kind="chi2", alpha=ALPHA, noise_freq=None,
+                   noise_shape=None, noise=None, previous=None, kb=None, executor=None):
+    """Search the model space for the model that best matches ``measured``.
+
+    ``kind="chi2"`` (the default) judges each model at its best fit against the
+    measurement's noise (:mod:`search.stats`): the search orders models by evidence and
+    goes down to a leaf, the answer is exact when its fit passes at significance
+    ``alpha``, and probabilities are given over the models evaluated.  The noise is the
+    file's, else ``noise_freq`` / ``noise_shape`` (relative), else estimated.  The other
+    kinds are the paper's J (eq. 29, "relative") judged by ``threshold``.  ``noise`` (a
+    :class:`search.stats.Noise`) overrides all that (the tracker's carried estimate).
+
+    Returns a :class:`ModelIdentification`.  ``executor`` (any concurrent.futures Executor, a
+    Dask client's included) evaluates each expanded node's children concurrently.
+    """
+    if strategy not in STRATEGIES:
+        raise ValueError(f"unknown strategy {strategy!r}; expected one of {list(STRATEGIES)}")
+    if kind not in OBJECTIVES:
+        raise ValueError(f"unknown objective {kind!r}; expected one of {OBJECTIVES}")
+    kb = kb if kb is not None else load_space(space)
+    root = root_of(kb)
+    check_sensors(root, measured)
+    net = space_net(kb)
+    if kind == "chi2":
+        if noise is None:
+            noise = noise_of(measured, noise_freq, noise_shape)
+        return _identify_statistically(measured, kb, net, strategy, alpha, noise, executor)
+    threshold = DEFAULT_THRESHOLD if threshold is None else threshold
     J = EstimatedObjective(kb, measured, modal_objective(measured, kind=kind))
     options = {"threshold": threshold, "executor": executor}
     if strategy != "exhaustive" and previous is not None:
@@ -260,7 +392,64 @@ def identify_model(measured, space="beam", *, strategy="best-first",
                     measured.source, result.name, ", ".join(equivalent), threshold)
     return ModelIdentification(result.name, boundary, added, result.J, result.evaluations,
                                result.exact, result.path, strategy, threshold,
-                               result.searched, equivalent, result, kb)
+                               result.searched, equivalent, objective=kind, result=result,
+                               kb=kb)
+
+
+def evaluated_models(result):
+    """Names of the models a search evaluated (from its trace)."""
+    names = []
+    for step in result.trace:
+        names += [n for n, _ in step.get("children", ())]
+        if "kept_check" in step:
+            names.append(step["kept_check"])
+    return list(dict.fromkeys(names))
+
+
+def _identify_statistically(measured, kb, net, strategy, alpha, noise, executor):
+    """The search by evidence, then the judgement of every model it evaluated."""
+    J = StatisticalObjective(kb, measured, noise)
+    # no early stop: the search goes down to a leaf, so a model's children (which
+    # contain it) are always weighed against it
+    result = STRATEGIES[strategy](net, J, threshold=-math.inf, executor=executor)
+    fits = [J.fit(kb[n]) for n in evaluated_models(result)]  # workers' fits are not shared
+    # the answer: the most probable model evaluated, once the noise is complete (the
+    # search's order used provisional levels where they were unknown)
+    verdict = judge(fits, measured, noise, alpha=alpha)
+    return from_judgement(verdict, kb, measured, strategy=strategy, result=result,
+                          evaluations=result.evaluations, path=net_path(net, verdict.best))
+
+
+def net_path(net, name):
+    """Model names from the net's root down to ``name``."""
+    path = [name]
+    while path[0] != net.root:
+        path.insert(0, next(iter(net.graph.predecessors(path[0]))))
+    return [net.name(k) for k in path]
+
+
+def from_judgement(verdict, kb, measured, *, strategy, result=None, evaluations, path,
+                   searched=True):
+    """A :class:`ModelIdentification` of a :class:`search.stats.Judgement`."""
+    name = verdict.best
+    frame = kb[name]
+    f = verdict.fits[name]
+    boundary, _ = describe(frame, measured)
+    added = added_mass_of(frame, f, verdict.std[name])
+    if verdict.equivalent:
+        log.warning("%s: the data cannot tell %s from %s (%s)", measured.source, name,
+                    ", ".join(verdict.equivalent), ", ".join(
+                        f"P = {verdict.probabilities[n]:.2f}"
+                        for n in [name, *verdict.equivalent]))
+    log.info("identified %s (chi2 = %.4g, dof %d, p = %.3g)", name, verdict.chi2[name],
+             verdict.dof[name], verdict.p_value[name])
+    return ModelIdentification(
+        name, boundary, added, verdict.chi2[name], evaluations, verdict.passes, path,
+        strategy, verdict.critical(), searched, verdict.equivalent,
+        noise=verdict.noise.to_dict(), chi2=verdict.chi2[name], dof=verdict.dof[name],
+        p_value=verdict.p_value[name], probabilities=dict(verdict.probabilities),
+        fit_evaluations=sum(x.evaluations for x in verdict.fits.values()),
+        objective="chi2", alpha=verdict.alpha, result=result, kb=kb, judgement=verdict)
 
 
 def _equivalent(net, result, J, threshold, measured):

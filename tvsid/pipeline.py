@@ -18,12 +18,14 @@ from gap import diagnose
 from models.beam import assemble
 from paramid import EquationError, ParamIdError, ef, guyan
 
-from .modelid import DEFAULT_THRESHOLD, ModelIdentification, apriori_beam, identify_model
+from .modelid import ALPHA, DEFAULT_THRESHOLD, ModelIdentification, apriori_beam, identify_model
 
 __all__ = ["PENALTY", "Identification", "ParameterEstimate", "apriori_beam", "common_fe",
            "errors", "identify", "parameter_only"]
 
 PENALTY = 1e3
+# the gap diagnosis's noise under the paper's threshold objective, which knows none
+DIAGNOSIS_NOISE = (0.005, 0.05)
 
 
 def _nodes(beams, positions, *, max_elements=40, min_elements=10):
@@ -146,7 +148,8 @@ class Identification(ModelIdentification):
 
     @classmethod
     def of(cls, model, gap, apriori_beam, estimate):
-        fields = {k: getattr(model, k) for k in (*ModelIdentification.KEYS, "result", "kb")}
+        fields = {k: getattr(model, k) for k in (*ModelIdentification.KEYS, "result", "kb",
+                                                 "judgement")}
         return cls(**fields, gap=gap, apriori_beam=apriori_beam, estimate=estimate)
 
     def to_dict(self):
@@ -208,23 +211,33 @@ def errors(truth, positions, apriori, M, K, *, n_modes=5):
 
 
 def identify(measured, space="beam", *, strategy="best-first", threshold=DEFAULT_THRESHOLD,
-             truth=None, previous=None, kb=None, identifier=None, noise_freq=0.005,
-             noise_shape=0.05, executor=None, diagnose_gap=True):
+             truth=None, previous=None, kb=None, identifier=None, noise_freq=None,
+             noise_shape=None, executor=None, diagnose_gap=True, kind="chi2", alpha=ALPHA,
+             noise=None):
     """Model ID then parameter ID of one measurement.
 
     ``executor`` (a concurrent.futures Executor) evaluates search children and fits the
     diagnosis's candidates concurrently; the results are those of the serial run.
 
-    Model ID by search with heuristic estimates; when the structure lies outside the space
-    (J above the threshold) the gap between the best model and the data is diagnosed
-    (:func:`gap.diagnose`, with the stated noise) and, when an effect explains it, the
+    Model ID by search, each model at its best fit against the noise (``kind="chi2"``:
+    the file's, the stated ``noise_freq`` / ``noise_shape``, else estimated; see
+    :func:`identify_model`); when the structure lies outside the space (the answer's fit
+    fails at significance ``alpha``) the gap between the best model and the data is
+    diagnosed (:func:`gap.diagnose`, with that noise) and, when an effect explains it, the
     model is grown by that effect; its FE matrices are the a priori model of the
     parameter ID.  Returns an :class:`Identification`; frequency-only data gives the model
     alone (no matrices can be identified without shapes: ``estimate`` None).
     ``diagnose_gap=False`` leaves the diagnosis out (the paper's method alone).
     """
     model = identify_model(measured, space, strategy=strategy, threshold=threshold,
-                           previous=previous, kb=kb, executor=executor)
+                           kind=kind, alpha=alpha, noise_freq=noise_freq,
+                           noise_shape=noise_shape, noise=noise, previous=previous, kb=kb,
+                           executor=executor)
+    if model.noise is not None:  # the judgement's noise, estimated or not, for the gap
+        noise_freq = model.noise["freq"] or noise_freq
+        noise_shape = model.noise["shape"] or noise_shape
+    noise_freq = DIAGNOSIS_NOISE[0] if noise_freq is None else noise_freq
+    noise_shape = DIAGNOSIS_NOISE[1] if noise_shape is None else noise_shape
     beam = apriori_beam(model.frame, model.added_mass)
     if measured.shapes is None or measured.positions is None:
         return Identification.of(model, None, beam, None)

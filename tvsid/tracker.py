@@ -25,10 +25,17 @@ from pathlib import Path
 
 from paramid import ParamIdError
 from search.objectives import modal_objective
+from search.stats import ALPHA, Noise, judge, noise_of
 
 from .errors import JournalError
-from .modelid import DEFAULT_THRESHOLD, Estimate, check_sensors, describe, load_space, root_of
+from .modelid import (DEFAULT_THRESHOLD, Estimate, ModelIdentification, StatisticalObjective,
+                      check_sensors, describe, from_judgement, load_space, root_of, space_net)
 from .pipeline import identify, parameter_only
+
+# what an epoch's record holds of its model identification (with "searched")
+RECORD_KEYS = ("model", "boundary", "added_mass", "J", "evaluations", "exact", "path",
+               "equivalent", "searched", "noise", "chi2", "dof", "p_value", "probabilities",
+               "fit_evaluations")
 
 __all__ = ["Journal", "Tracker", "file_identity", "read_journal", "track_files"]
 
@@ -243,13 +250,19 @@ class Tracker:
     """
 
     def __init__(self, space="beam", *, threshold=DEFAULT_THRESHOLD, strategy="best-first",
-                 journal=None, resume=False, noise_freq=0.005, noise_shape=0.05,
-                 run=None, executor=None):
+                 journal=None, resume=False, noise_freq=None, noise_shape=None,
+                 run=None, executor=None, kind="chi2", alpha=ALPHA):
         threshold = DEFAULT_THRESHOLD if threshold is None else threshold
         self.space, self.threshold, self.strategy = space, threshold, strategy
+        self.kind, self.alpha = kind, alpha
         self.executor = executor
         self.noise = {"noise_freq": noise_freq, "noise_shape": noise_shape}
+        # unstated noise is estimated at the first searched epoch and carried on (the
+        # instrument's noise): a model judged with noise read off its own residual would
+        # always pass, and a changed structure would go unnoticed
+        self.estimated_noise = None
         self.kb = load_space(space)
+        self.net = space_net(self.kb)
         self.current = None  # an Estimate: the identified model at its estimated values
         self.records = []
         if journal is not None and not isinstance(journal, Journal):
@@ -266,11 +279,24 @@ class Tracker:
                                        f"{last['model']!r} is not in the model space "
                                        f"{space!r}")
                 self._adopt(last["model"], last.get("added_mass"))
+                self._resume_noise(good)
+
+    def _resume_noise(self, good):
+        """The estimated noise a journal's earlier epochs carried."""
+        for r in good:
+            n = r.get("noise")
+            if isinstance(n, dict) and n.get("source") == "estimated" and isinstance(
+                    n.get("freq"), int | float):
+                self.estimated_noise = Noise(float(n["freq"]), None if n.get("shape") is None
+                                             else float(n["shape"]), "estimated",
+                                             dof=n.get("dof"), model=n.get("model"))
+                return
 
     def header(self, **run):
         """The journal header of this tracker's run (``run``: streams, files, ...)."""
         return {"tvsid_journal": FORMAT, **run, "space": str(self.space),
-                "strategy": self.strategy, "threshold": self.threshold, **self.noise}
+                "strategy": self.strategy, "objective": self.kind, "alpha": self.alpha,
+                "threshold": self.threshold, **self.noise}
 
     def __enter__(self):
         return self
@@ -292,47 +318,76 @@ class Tracker:
         value: nothing is written into the knowledge base)."""
         self.current = Estimate(model, added)
 
+    def _noise(self, measured):
+        noise = noise_of(measured, self.noise["noise_freq"], self.noise["noise_shape"])
+        if not noise.known(measured) and self.estimated_noise is not None:
+            return self.estimated_noise
+        return noise
+
+    def _check_current(self, measured):
+        """The current model judged on this epoch at its best fit, with its neighbours in
+        the net (its parent model and its children): kept when it passes at ``alpha`` and
+        none of them is more probable.  Returns (kept, ModelIdentification)."""
+        name = self.current.model
+        parent = self.net.graph.predecessors(name)
+        near = [name, *[p for p in parent if p != self.net.root],
+                *self.net.graph.successors(name)]
+        J = StatisticalObjective(self.kb, measured, self._noise(measured))
+        verdict = judge([J.fit(self.kb[n]) for n in near], measured, J.noise,
+                        alpha=self.alpha)
+        kept = verdict.best == name and verdict.passes and verdict.testable
+        return kept, from_judgement(verdict, self.kb, measured, strategy=self.strategy,
+                                    evaluations=len(near), path=[name], searched=False)
+
     def step(self, measured, *, time_s=None, file=None, truth=None, source=None):
         """One epoch: returns (and journals) its record.
 
-        The current model is judged with this epoch's estimate of its added mass (the
-        heuristics read off this measurement), and a kept epoch's J, model and parameter
-        identification all come from that one estimate."""
+        The current model is judged at its best fit to this measurement (``kind="chi2"``;
+        with the paper's threshold objectives, at the heuristics' estimate of its added
+        mass), and a kept epoch's J, model and parameter identification all come from
+        that one fit."""
         if measured.shapes is None or measured.positions is None:  # before any change
             raise ParamIdError(f"{measured.source}: tracking identifies the parameters "
                                f"each epoch and needs mode shapes at known positions")
         t0 = time.perf_counter()
-        kept = False
-        j_current = None
+        kept, checked, checks = False, None, 0
         if self.current is not None:
             check_sensors(root_of(self.kb), measured)
-            name = self.current.model
-            boundary, added = describe(self.kb[name], measured)
-            current = Estimate(name, added)  # the current model at this epoch's estimate
-            with current.frame(self.kb) as frame:
-                j_current = modal_objective(measured)(frame)
-            kept = j_current <= self.threshold
+            if self.kind == "chi2":
+                kept, checked = self._check_current(measured)
+                checks = checked.evaluations
+            else:
+                name = self.current.model
+                boundary, added = describe(self.kb[name], measured)
+                current = Estimate(name, added)  # the current model at this epoch's estimate
+                with current.frame(self.kb) as frame:
+                    j_current = modal_objective(measured, kind=self.kind)(frame)
+                kept, checks = j_current <= self.threshold, 1
+                checked = ModelIdentification(name, boundary, added, j_current, 1, kept,
+                                              [name], self.strategy, self.threshold, False,
+                                              [], objective=self.kind, kb=self.kb)
         if kept:
-            self.current = current
-            estimate = parameter_only(measured, current.beam(self.kb), truth=truth)
-            out = {"model": name, "boundary": boundary, "added_mass": added,
-                   "J": j_current, "evaluations": 1, "exact": True, "searched": False,
-                   "path": [name]}
+            res = checked
+            self.current = Estimate(res.model, res.added_mass)
+            estimate = parameter_only(measured, self.current.beam(self.kb), truth=truth)
+            gap = None
         else:
+            noise = self._noise(measured) if self.kind == "chi2" else None
             res = identify(measured, self.space, strategy=self.strategy,
                            threshold=self.threshold, truth=truth, kb=self.kb,
-                           executor=self.executor, **self.noise)
-            estimate = res.estimate
-            out = {k: getattr(res, k) for k in ("model", "boundary", "added_mass", "J",
-                                                  "evaluations", "exact", "path",
-                                                  "equivalent")}
-            out["searched"] = True
-            if res.gap is not None:
-                g = res.gap.to_dict()
-                out["gap"] = {k: g[k] for k in ("effect", "location", "parameters",
-                                                "shrink_heldout")}
-            out["evaluations"] += j_current is not None  # the failed check of the old model
+                           executor=self.executor, kind=self.kind, alpha=self.alpha,
+                           noise=noise, **self.noise)
+            estimate, gap = res.estimate, res.gap
+            if (self.kind == "chi2" and self.estimated_noise is None
+                    and res.judgement.noise.source == "estimated"):
+                self.estimated_noise = res.judgement.noise
             self._adopt(res.model, res.added_mass)
+        out = {k: getattr(res, k) for k in RECORD_KEYS}
+        out["evaluations"] = res.evaluations + (checks if not kept else 0)
+        if gap is not None:
+            g = gap.to_dict()
+            out["gap"] = {k: g[k] for k in ("effect", "location", "parameters",
+                                            "shrink_heldout")}
         record = {"epoch": len(self.records) + 1, "time": time_s, "file": file, **out,
                   "parameters": {k: float(v) for k, v in estimate.parameters.items()},
                   "EF": estimate.EF, "seconds": time.perf_counter() - t0}

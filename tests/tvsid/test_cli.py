@@ -82,11 +82,17 @@ def test_identify_json_keys(measured_files, capsys):
 
 
 def test_identify_outside_the_space_and_from_a_kb_file(measured_files, capsys):
+    # the noise stated: estimated from the best model's own residual, its fit is no test
     assert main(["identify", "--measured", str(measured_files["clamped_spring_supported"]),
                  "--space", str(measured_files["space"]), "--strategy", "exhaustive",
-                 "--json"]) == 0
+                 "--noise-freq", "0.02", "--noise-shape", "0.02", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["model"] == "cantilever" and out["exact"] is False and out["evaluations"] == 5
+    assert out["p_value"] < 0.01 and out["noise"]["source"] == "stated"
+    assert main(["identify", "--measured", str(measured_files["clamped_spring_supported"]),
+                 "--objective", "relative", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["model"] == "cantilever" and out["exact"] is False and out["chi2"] is None
 
 
 def test_identify_frequency_only_tip_mass(measured_files, capsys):

@@ -59,7 +59,9 @@ def test_a_diagnosed_local_stiffness_loss_goes_through_parameter_identification(
     sensors only, not at the ends of the diagnosed segment."""
     truth = _off_prototype().with_segment(0.50, 0.62, 0.05)
     x = np.linspace(0, truth.length, 9)
-    out = identify(corrupt(transfer_modal_data(truth, 6, x), 0.5, seed=2), "beam")
+    # uniform noise of +-0.5%: a standard deviation of 0.5% / sqrt(3), stated
+    out = identify(corrupt(transfer_modal_data(truth, 6, x), 0.5, seed=2), "beam",
+                   noise_freq=0.005 / 3**0.5, noise_shape=0.005 / 3**0.5)
     assert out.gap.effect == "local_stiffness_loss"
     assert abs(out.gap.location - 0.56) < 0.1 * truth.length
     assert out.apriori_beam.segments and out.estimate.parameters

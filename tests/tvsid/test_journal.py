@@ -9,6 +9,8 @@ from functools import partial
 import numpy as np
 import pytest
 
+from search.stats import residuals
+
 from models.beam import Beam
 from models.measured.io import read_modal, write_modal
 from models.modal import corrupt
@@ -197,7 +199,11 @@ def test_a_kept_epoch_is_judged_on_its_own_estimate(stream, tmp_path):
         assert rec["model"] == "cantilever_tip_mass" and not rec["searched"]
         probe = t.kb.create("probe", ["cantilever_tip_mass"],
                             slots={"added_mass": rec["added_mass"]["mass"], "in_space": False})
-        assert modal_objective(ms[1])(probe) == pytest.approx(rec["J"], rel=1e-12)
+        # J is the chi-square of the model at the recorded mass, in the recorded noise
+        e_f, e_s = residuals(ms[1], probe.send("respond_at", ms[1].positions, ms[1].n_modes))
+        noise = rec["noise"]
+        chi2 = np.sum((e_f / noise["freq"]) ** 2) + np.sum((e_s / noise["shape"]) ** 2)
+        assert chi2 == pytest.approx(rec["J"], rel=1e-9) and rec["J"] == rec["chi2"]
         assert rec["added_mass"]["mass"] == pytest.approx(0.16, rel=0.25)
 
 

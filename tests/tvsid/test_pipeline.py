@@ -67,7 +67,9 @@ def test_tracker_keeps_searches_and_journals(tmp_path):
         records = [tracker.step(m, time_s=t, truth=truth) for t, _, truth, _, m in epochs]
     assert [r["model"] for r in records] == ["cantilever"] * 2 + ["cantilever_tip_mass"] * 2
     assert [r["searched"] for r in records] == [True, False, True, False]
-    assert records[1]["evaluations"] == 1  # kept: only the current model evaluated
+    # kept: only the current model and its neighbour in the net (the tip-mass child)
+    assert records[1]["evaluations"] == 2
+    assert records[1]["noise"]["source"] == "estimated"  # at epoch 1, carried on
     on_disk, _ = read_journal(journal)
     assert [r["epoch"] for r in on_disk] == [1, 2, 3, 4]
     assert all(isinstance(r["EF"], float) for r in on_disk)
