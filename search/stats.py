@@ -278,7 +278,7 @@ def fit(name, evaluate, measured, noise, parameters=(), seeds=(), *, max_nfev=40
                     key=lambda t: (t[0], t[1]))
     best_cost, _, best_u = scored[0]
     tried = []
-    for cost, _, u in scored:
+    for _, _, u in scored:
         if len(tried) == 2:
             break
         if any(np.max(abs(u - t)) < 0.05 for t in tried):

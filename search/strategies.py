@@ -64,13 +64,17 @@ class _Scorer:
 
 
 def search(net, objective, combine, *, threshold=0.0, previous=None, executor=None,
-           strategy="search", max_steps=None):
+           strategy="search", max_steps=None, goal=None):
     """The one frontier loop.
 
     The frontier holds evaluated, unexpanded nodes ``(J, -depth, tie, key, depth, path)``.
     Each step takes the front node; stops if it meets ``threshold`` or is a leaf;
     otherwise evaluates its children and lets ``combine(new, rest)`` make the next
     frontier (``None`` from combine means "exhausted": the best model seen is returned).
+
+    ``goal(key, J)``, when given, replaces both stops: the search ends at the first leaf
+    at the front that is a goal; a leaf that is not is dropped and the search goes on
+    (ending, when the frontier empties, with the best model seen).
     """
     score = _Scorer(net, objective, executor)
     trace = []
@@ -101,7 +105,15 @@ def search(net, objective, combine, *, threshold=0.0, previous=None, executor=No
     while frontier:
         best = frontier[0]
         j, _, _, key, depth, path = best
-        if j <= threshold or not net.children(key, depth):
+        leaf = not net.children(key, depth)
+        if goal is not None:
+            if leaf and goal(key, j):
+                return SearchResult(key, net.frame(key), net.name(key), j, len(score.cache),
+                                    path, True, strategy, trace=trace)
+            if leaf:
+                frontier = frontier[1:]
+                continue
+        elif j <= threshold or leaf:
             return SearchResult(key, net.frame(key), net.name(key), j, len(score.cache), path,
                                 j <= threshold, strategy, trace=trace)
         steps += 1
@@ -123,21 +135,22 @@ def _best_first_combine(new, rest):
     return list(heapq.merge(sorted(new), rest))
 
 
-def best_first(net, objective, *, threshold=0.0, previous=None, executor=None):
+def best_first(net, objective, *, threshold=0.0, previous=None, executor=None, goal=None):
     """Best-first search (the paper's): a queue of evaluated nodes sorted by J; expand the
-    best; stop when the front node meets ``threshold`` or is a leaf.
+    best; stop when the front node meets ``threshold`` or is a leaf (or, with ``goal``, at
+    the first leaf that is a goal: see :func:`search`).
 
     ``previous`` (a key of the net) is the previously identified model held at the root:
     kept, with one evaluation, while its J meets the threshold.
     """
     return search(net, objective, _best_first_combine, threshold=threshold,
-                  previous=previous, executor=executor, strategy="best-first")
+                  previous=previous, executor=executor, strategy="best-first", goal=goal)
 
 
-def hill_climb(net, objective, *, threshold=0.0, previous=None, executor=None):
+def hill_climb(net, objective, *, threshold=0.0, previous=None, executor=None, goal=None):
     """Hill-climbing: go down to the best child at each level, never back."""
     return search(net, objective, lambda new, rest: sorted(new)[:1], threshold=threshold,
-                  previous=previous, executor=executor, strategy="hill-climb")
+                  previous=previous, executor=executor, strategy="hill-climb", goal=goal)
 
 
 def exhaustive(net, objective, *, threshold=0.0, executor=None):

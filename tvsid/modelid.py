@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import logging
-import math
 import uuid
 from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
+from scipy import stats as _st
 
 from frames import KnowledgeBase, KnowledgeBaseError, SlotMissing
 from models.modal import ModalDataError
@@ -409,9 +409,20 @@ def evaluated_models(result):
 def _identify_statistically(measured, kb, net, strategy, alpha, noise, executor):
     """The search by evidence, then the judgement of every model it evaluated."""
     J = StatisticalObjective(kb, measured, noise)
-    # no early stop: the search goes down to a leaf, so a model's children (which
-    # contain it) are always weighed against it
-    result = STRATEGIES[strategy](net, J, threshold=-math.inf, executor=executor)
+    if noise.known(measured):
+        # the search ends at the first leaf whose fit passes (a model that passes is
+        # expanded first, so its children, which contain it, are weighed against it); a
+        # leaf that fails is passed over
+        def goal(key, value):
+            f = J.fit(net.frame(key))
+            return f.dof <= 0 or _st.chi2.sf(f.chi2(noise, measured), f.dof) >= alpha
+
+        result = STRATEGIES[strategy](net, J, executor=executor,
+                                      **({} if strategy == "exhaustive" else {"goal": goal}))
+    else:
+        # a noise still to be estimated cannot stop a search early (the best model seen so
+        # far would pass by its own residual): every model of the net is weighed
+        result = exhaustive(net, J, executor=executor)
     fits = [J.fit(kb[n]) for n in evaluated_models(result)]  # workers' fits are not shared
     # the answer: the most probable model evaluated, once the noise is complete (the
     # search's order used provisional levels where they were unknown)
