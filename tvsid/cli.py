@@ -169,6 +169,24 @@ def _gap_bench(args):
     return result, format_bench
 
 
+def _id_bench(args):
+    from tqdm import tqdm
+
+    from .idbench import format_study, run_study
+
+    bar = tqdm(total=args.cases, desc="tvsid id-bench", unit="case", file=sys.stderr,
+               disable=None)
+    result = run_study(args.cases, args.seed, progress=lambda r: bar.update(1))
+    bar.close()
+    return result, format_study
+
+
+def _id_bench_args(parser):
+    parser.add_argument("--cases", type=_count, default=200,
+                        help="how many seeded cases (default 200)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the cases and noise")
+
+
 def _stream_files(stream):
     from pathlib import Path
 
@@ -463,6 +481,8 @@ COMMANDS = {
             [_gap_args, _frf_args, _noise_args, _dask_args]),
     "gap-bench": (_gap_bench, "the blind withheld-effect suite of the diagnosis",
                   [_gap_bench_args, _dask_args]),
+    "id-bench": (_id_bench, "the identification study: seeded cases of independent physics, "
+                            "identified blind", [_id_bench_args]),
     "track": (_track, "follow a structure through a sequence of measurements",
               [_track_args, _noise_args, _frf_args, _dask_args,
                lambda p: _json(p, "one JSON line per epoch on stdout")]),

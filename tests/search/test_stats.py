@@ -1,0 +1,147 @@
+"""The statistical judgement (search/stats.py) on independent truths: exact transfer
+matrices, parameters drawn off the prototypes' values, normal noise."""
+
+import json
+
+import numpy as np
+import pytest
+
+from models.modal import ModalData, corrupt
+from models.space import beam_space
+from models.transfer import transfer_modal_data
+from search.stats import Noise, fit, judge, noise_of, residuals
+from tvsid.idbench import cases, measure, run_study
+from tvsid.modelid import StatisticalObjective, identify_model
+
+KB = beam_space()
+
+
+def _case(structure, rng, n_modes=5, sensors=8):
+    """A truth of ``structure``'s form, off its prototype's values."""
+    proto = KB[structure].get("beam").bare()
+    b = proto.with_ends(KB[structure].get("left"), KB[structure].get("right"))
+    from dataclasses import replace
+
+    b = replace(b, youngs_modulus=b.youngs_modulus * (1 + rng.uniform(-3e-3, 3e-3)))
+    if structure == "cantilever_tip_mass":
+        b = b.with_mass(b.length, rng.uniform(0.05, 0.5) * b.mass)
+    elif structure == "supported_added_mass":
+        b = b.with_mass(rng.uniform(0.05, 0.95) * b.length, rng.uniform(0.05, 0.5) * b.mass)
+    x = np.linspace(0, b.length, sensors)
+    return transfer_modal_data(b, n_modes, x)
+
+
+@pytest.mark.parametrize("level", [0.005, 0.02, 0.05])
+def test_the_estimated_noise_is_within_a_factor_1_5_of_the_truth(level):
+    rng = np.random.default_rng(int(level * 1000))
+    ratios = []
+    for k, structure in enumerate(["cantilever", "supported_added_mass", "clamped_supported",
+                                   "cantilever_tip_mass", "supported"]):
+        exact = _case(structure, rng, n_modes=4 + k % 3)
+        measured = corrupt(exact, 100 * level, seed=k, distribution="normal")
+        out = identify_model(measured, kb=KB)
+        assert out.noise["source"] == "estimated" and out.model == structure
+        ratios.append(out.noise["freq"] / level)
+    print(f"estimated / true noise at {100 * level:g}%: {np.round(ratios, 2)}")
+    assert all(1 / 1.5 <= r <= 1.5 for r in ratios), ratios
+
+
+def test_a_child_never_fits_worse_than_the_parent_it_contains():
+    """Property: the mass child (mass -> 0 is its parent) scores a chi2 no worse than the
+    parent on the same data, over random truths of every form; vacuous examples (the
+    child's fit ends at mass 0, equal to the parent) are counted and stay a minority."""
+    rng = np.random.default_rng(11)
+    pairs = [("cantilever", "cantilever_tip_mass"), ("supported", "supported_added_mass")]
+    examples, vacuous = 0, 0
+    for trial in range(24):
+        structure = ["cantilever", "cantilever_tip_mass", "supported", "supported_added_mass",
+                     "clamped_supported", "cantilever"][trial % 6]
+        exact = _case(structure, rng, n_modes=int(rng.integers(3, 7)))
+        measured = corrupt(exact, rng.uniform(1, 10), seed=trial, distribution="normal")
+        noise = noise_of(measured, 0.03, 0.03)
+        J = StatisticalObjective(KB, measured, noise)
+        for parent, child in pairs:
+            p, c = J.fit(KB[parent]), J.fit(KB[child])
+            examples += 1
+            assert c.chi2(noise, measured) <= p.chi2(noise, measured) * (1 + 1e-12), (
+                trial, parent, c.values)
+            vacuous += c.values["added_mass"] == 0.0
+    print(f"{examples} examples, {vacuous} vacuous (the child's fit at the parent)")
+    assert vacuous < examples / 3
+
+
+def test_p_values_of_the_true_form_are_uniform_under_the_stated_noise():
+    """With the noise stated as it is, the true form's p-value is uniform: few below 0.05
+    (the dof count and the shape scale nuisance are right; a wrong count skews it)."""
+    rng = np.random.default_rng(5)
+    p = []
+    for trial in range(40):
+        exact = _case("supported", rng, n_modes=int(rng.integers(3, 7)))
+        measured = corrupt(exact, 3.0, seed=trial, distribution="normal")
+        noise = noise_of(measured, 0.03, 0.03)
+        f = StatisticalObjective(KB, measured, noise).fit(KB["supported"])
+        p.append(judge([f], measured, noise).p_value["supported"])
+    p = np.asarray(p)
+    print(f"p < 0.05 in {np.mean(p < 0.05):.0%}, median p {np.median(p):.2f}")
+    assert np.mean(p < 0.05) <= 0.15 and 0.3 < np.median(p) < 0.7
+
+
+def test_noise_comes_from_the_file_then_the_statement_then_the_data():
+    md = ModalData([2.0, 12.0], frequency_std=[0.02, 0.06], shape_std=None)
+    n = noise_of(md, 0.5, 0.5)
+    assert n.source == "file" and n.freq_hz == (0.02, 0.06) and n.freq == pytest.approx(0.0075)
+    assert noise_of(ModalData([2.0]), 0.01).source == "stated"
+    assert not noise_of(ModalData([2.0])).known(ModalData([2.0]))
+
+
+def test_residuals_are_relative_and_scale_free():
+    exact = _case("cantilever", np.random.default_rng(0))
+    e_f, e_s = residuals(exact, exact)
+    assert np.allclose(e_f, 0) and np.allclose(e_s, 0)
+    scaled = ModalData(exact.frequencies_hz * 1.01, -3 * exact.shapes, exact.positions)
+    e_f, e_s = residuals(exact, scaled)
+    assert np.allclose(e_f, 0.01) and np.allclose(e_s, 0, atol=1e-12)  # sign and scale free
+
+
+def test_a_fit_reports_standard_errors_that_cover_the_truth():
+    """The tip mass's standard error: the truth within 3 sigma in 9 of 10 seeds or more."""
+    covered = 0
+    for seed in range(10):
+        rng = np.random.default_rng(100 + seed)
+        b = KB["cantilever"].get("beam").bare()
+        m = rng.uniform(0.1, 0.4) * b.mass
+        exact = transfer_modal_data(b.with_mass(b.length, m), 5, np.linspace(0, b.length, 8))
+        measured = corrupt(exact, 2, seed=seed, distribution="normal")
+        noise = Noise(0.02, 0.02, "stated")
+        f = StatisticalObjective(KB, measured, noise).fit(KB["cantilever_tip_mass"])
+        s = f.std(noise, measured)["added_mass"]
+        covered += abs(f.values["added_mass"] - m) <= 3 * s
+    assert covered >= 9
+
+
+def test_a_fit_without_parameters_is_one_call():
+    exact = _case("supported", np.random.default_rng(1))
+    f = fit("x", lambda v: exact, exact, Noise(0.01, 0.01, "stated"))
+    assert f.evaluations == 1 and f.k == 0 and f.dof == exact.n_modes * exact.shapes.shape[0]
+
+
+def test_the_identification_study_subset_is_right_and_calibrated(capsys):
+    """A seeded subset of ``tvsid id-bench`` (the full 200-case run is quoted in the issue
+    note): right in at least 90%, and the answers given probability >= 0.9 right in at
+    least 90%.  Prints the reliability table."""
+    from tvsid.idbench import format_study
+
+    result = run_study(36, seed=7)
+    print(format_study(result))
+    assert result["right"] >= 0.9
+    assert result["confident"] >= 10 and result["confident_right"] >= 0.9
+    json.dumps({k: v for k, v in result.items() if k != "rows"})  # JSON-clean
+
+
+def test_the_study_cases_are_off_the_prototypes():
+    for c in cases(30, seed=3):
+        exact, _ = measure(c)
+        proto = KB[c.structure].get("beam")
+        assert c.truth.youngs_modulus != proto.youngs_modulus
+        if c.mass is not None:
+            assert c.mass != KB[c.structure].get("added_mass")
