@@ -3,8 +3,9 @@
 The aluminum beam of Fig. 8 changes configuration over time; each epoch's "measurement"
 is generated independently of the models that are searched: the exact transfer-matrix
 solution of the true structure at the six sensors, with noise.  The tracker keeps its
-model while J stays under the threshold, searches the discrimination net when it does
-not, estimates added masses by the paper's heuristics and identifies the matrices.
+model while its best fit passes the chi-square test at the stated noise and no neighbour
+in the net is more probable, searches the discrimination net when not, fits added masses
+(seeded by the paper's heuristics) and identifies the matrices.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ _BEAM = Beam(**PAPER_BEAM)
 # (label, true structure, model of R that matches it or None when outside R)
 SCENARIO = (
     ("cantilever", _BEAM, "cantilever"),
-    ("tip mass 0.1 kg bolted on", _BEAM.with_mass(L, 0.1), "cantilever_tip_mass"),
+    ("tip mass 0.12 kg bolted on", _BEAM.with_mass(L, 0.12), "cantilever_tip_mass"),
     ("supported, 0.1 kg at mid-span", _BEAM.with_ends("pinned", "pinned").with_mass(L / 2, 0.1),
      "supported_added_mass"),
     ("supported, mass moved to 0.3 L", _BEAM.with_ends("pinned", "pinned").with_mass(0.3 * L, 0.1),
@@ -40,6 +41,7 @@ SCENARIO = (
 )
 EPOCHS_PER_STATE = 2
 NOISE_PERCENT = 5.0
+NOISE_STD = NOISE_PERCENT / 100 / np.sqrt(3)  # of corrupt's uniform noise on +-5%
 
 
 def scenario_measurements(seed=0, noise_percent=NOISE_PERCENT, per_state=EPOCHS_PER_STATE):
@@ -57,8 +59,8 @@ def scenario_measurements(seed=0, noise_percent=NOISE_PERCENT, per_state=EPOCHS_
 
 def run_demo(*, plots=None, seed=0, journal=None):
     """Run the scenario; returns the timeline (list of epoch records) and the plot files."""
-    tracker = Tracker("beam", journal=journal, noise_freq=NOISE_PERCENT / 100,
-                      noise_shape=NOISE_PERCENT / 100)
+    # the paper's noise is uniform on +-5%: a standard deviation of 5% / sqrt(3), stated
+    tracker = Tracker("beam", journal=journal, noise_freq=NOISE_STD, noise_shape=NOISE_STD)
     timeline = []
     for t, label, truth, expected, measured in scenario_measurements(seed):
         rec = tracker.step(measured, time_s=t, truth=truth)
@@ -81,11 +83,16 @@ def plot_timeline(timeline, folder):
     fig = new_figure(figsize=(9, 6))
     (ax1, ax2) = fig.subplots(2, 1, sharex=True)
     for r in timeline:
-        ax1.semilogy(r["epoch"], r["J"], "o" if r["searched"] else "s",
+        p = max(r["p_value"], 1e-300)
+        ax1.semilogy(r["epoch"], p, "o" if r["searched"] else "s",
                      color="crimson" if r["searched"] else "seagreen")
-    ax1.axhline(0.2, color="0.5", ls="--", lw=1)
-    ax1.set_ylabel("J (eq. 29)")
-    ax1.set_title("red: searched the net, green: current model kept; dashed: threshold")
+        ax1.annotate(f"P={r['probabilities'][r['model']]:.2f}", (r["epoch"], p), fontsize=7,
+                     textcoords="offset points", xytext=(4, 4))
+    ax1.axhline(0.01, color="0.5", ls="--", lw=1)
+    ax1.set_ylim(top=3)
+    ax1.set_ylabel("p-value of the model's fit")
+    ax1.set_title("red: searched the net, green: current model kept; dashed: alpha = 0.01; "
+                  "P: the model's probability", fontsize=9)
     ax2.bar(epochs, [max(r["EF"], 1e-6) for r in timeline], color="steelblue")
     ax2.set_yscale("log")
     ax2.set_ylabel("EF (eq. 62)")
@@ -101,17 +108,24 @@ def plot_timeline(timeline, folder):
 def format_demo(result):
     out = ["tvsid demo: the paper's beam changing over time (Fig. 7 space, exact transfer-matrix",
            f"responses with {result['noise_percent']:g}% noise, a new measurement every epoch)", "",
-           f"{'ep':>2} {'true configuration':<34} {'identified model':<22} {'J':>7} {'C':>2} "
-           f"{'search':>6} {'f err':>6} {'EF':>9} {'s':>5}"]
+           f"{'ep':>2} {'true configuration':<34} {'identified model':<22} {'P':>5} "
+           f"{'p-value':>7} {'C':>2} {'search':>6} {'f err':>6} {'EF':>9} {'s':>5}"]
     for r in result["timeline"]:
         name = r["model"] + ("" if r["exact"] else " *")
         if r.get("gap") and r["gap"]["effect"] not in ("none", "unexplained"):
             name += " +" + r["gap"]["effect"].split("_")[0]
-        out.append(f"{r['epoch']:>2} {r['truth']:<34} {name:<22} {r['J']:>7.4f} "
+        prob = r["probabilities"][r["model"]]
+        out.append(f"{r['epoch']:>2} {r['truth']:<34} {name:<22} {prob:>5.2f} "
+                   f"{r['p_value']:>7.2g} "
                    f"{r['evaluations']:>2} {'yes' if r['searched'] else 'kept':>6} "
                    f"{100 * r['frequency_error']:>5.1f}% {r['EF']:>9.3g} {r['seconds']:>5.2f}")
-    out += ["", "* best, not exact: the structure lies outside the model space (J above the "
-            "threshold);", "  '+support': the gap diagnosis grew it by a support spring, "
+    out += ["", "P: the model's probability over the models weighed (BIC); p-value: its "
+            "chi-square fit at the stated noise",
+            f"  (standard deviation {100 * NOISE_STD:.2f}%, of the uniform +-"
+            f"{result['noise_percent']:g}%); C: models evaluated (a kept model is weighed "
+            "against its neighbours in the net)",
+            "* best, not exact: the structure lies outside the model space (its fit fails at "
+            "alpha = 0.01);", "  '+support': the gap diagnosis grew it by a support spring, "
             "used as the a priori model", "f err: the identified matrices' largest frequency "
             "error against the truth (read this); EF: eq. (62), the paper's measure, ruled "
             "by the tiniest matrix entries"]

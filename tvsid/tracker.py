@@ -28,8 +28,18 @@ from search.objectives import modal_objective
 from search.stats import ALPHA, Noise, judge, noise_of
 
 from .errors import JournalError
-from .modelid import (DEFAULT_THRESHOLD, Estimate, ModelIdentification, StatisticalObjective,
-                      check_sensors, describe, from_judgement, load_space, root_of, space_net)
+from .modelid import (
+    DEFAULT_THRESHOLD,
+    Estimate,
+    ModelIdentification,
+    StatisticalObjective,
+    check_sensors,
+    describe,
+    from_judgement,
+    load_space,
+    root_of,
+    space_net,
+)
 from .pipeline import identify, parameter_only
 
 # what an epoch's record holds of its model identification (with "searched")

@@ -9,14 +9,12 @@ from functools import partial
 import numpy as np
 import pytest
 
-from search.stats import residuals
-
 from models.beam import Beam
 from models.measured.io import read_modal, write_modal
 from models.modal import corrupt
 from models.space import PAPER_BEAM, SENSOR_FRACTIONS
 from models.transfer import transfer_modal_data
-from search.objectives import modal_objective
+from search.stats import residuals
 from tvsid.errors import JournalError, UsageError
 from tvsid.tracker import Journal, Tracker, read_journal, track_files
 
