@@ -65,8 +65,9 @@ class StatsError(ValueError):
 class Noise:
     """The measurement's noise: ``freq`` and ``shape`` relative standard deviations (None
     when unknown), per mode ``freq_hz`` / ``shape_per_mode`` when a file gave them, the
-    ``source`` ("file", "stated", "estimated"), and for an estimate its degrees of freedom
-    and the candidate it was read from."""
+    ``source`` ("file", "stated", "estimated"; the shapes' own in ``shape_source`` when it
+    differs, the whole then "mixed"), and for an estimate its degrees of freedom and the
+    candidate it was read from."""
 
     freq: float | None
     shape: float | None
@@ -75,6 +76,15 @@ class Noise:
     shape_per_mode: tuple | None = None
     dof: float | None = None
     model: str | None = None
+    shape_source: str | None = None  # when the shapes' level came from elsewhere
+
+    @property
+    def sources(self):
+        return {"freq": self.source, "shape": self.shape_source or self.source}
+
+    @property
+    def estimated(self):
+        return "estimated" in self.sources.values()
 
     @property
     def pooled(self):
@@ -109,12 +119,15 @@ class Noise:
         return sf, ss
 
     def to_dict(self):
-        out = {"freq": self.freq, "shape": self.shape, "source": self.source}
+        src = self.sources
+        out = {"freq": self.freq, "shape": self.shape,
+               "source": src["freq"] if src["freq"] == src["shape"] else "mixed",
+               "sources": src}
         if self.freq_hz is not None:
             out["freq_hz"] = [float(v) for v in self.freq_hz]
         if self.shape_per_mode is not None:
             out["shape_per_mode"] = [float(v) for v in self.shape_per_mode]
-        if self.source == "estimated":
+        if self.estimated:
             out["dof"], out["model"] = self.dof, self.model
         return out
 
@@ -128,9 +141,10 @@ def noise_of(measured, freq=None, shape=None):
         s_pm = None if measured.shape_std is None else tuple(float(v) for v in measured.shape_std)
         rel = float(np.median(np.asarray(f_hz) / measured.frequencies_hz))
         s = None if s_pm is None else float(np.median(s_pm))
+        other = None
         if s is None and shape is not None:
-            s = float(shape)
-        return Noise(rel, s, "file", freq_hz=f_hz, shape_per_mode=s_pm)
+            s, other = float(shape), "stated"
+        return Noise(rel, s, "file", freq_hz=f_hz, shape_per_mode=s_pm, shape_source=other)
     if freq is not None or shape is not None:
         return Noise(None if freq is None else float(freq),
                      None if shape is None else float(shape), "stated")
@@ -347,8 +361,9 @@ def estimate_noise(fits, noise, measured):
                      dof=float(best[1]), model=best[2])
     if noise.freq is None and noise.freq_hz is None:
         return replace(noise, freq=level, source="estimated", dof=float(best[1]),
-                       model=best[2])
-    return replace(noise, shape=level, source="estimated", dof=float(best[1]), model=best[2])
+                       model=best[2], shape_source=noise.sources["shape"])
+    return replace(noise, shape=level, shape_source="estimated", dof=float(best[1]),
+                   model=best[2])
 
 
 def _leverage(f, noise, measured):

@@ -16,9 +16,14 @@ def format_noise(noise):
     parts = [f"frequencies {100 * noise['freq']:.3g}%"]
     if noise.get("shape") is not None:
         parts.append(f"shapes {100 * noise['shape']:.3g}%")
-    source = {"file": "from the file", "stated": "as stated",
-              "estimated": (f"estimated from the residual of {noise.get('model')} "
-                            f"({noise.get('dof', 0):.0f} dof)")}[noise["source"]]
+    words = {"file": "from the file", "stated": "as stated",
+             "estimated": (f"estimated from the residual of {noise.get('model')} "
+                           f"({noise.get('dof') or 0:.0f} dof)")}
+    src = noise.get("sources") or {"freq": noise["source"], "shape": noise["source"]}
+    if src["freq"] == src["shape"] or noise.get("shape") is None:
+        source = words[src["freq"]]
+    else:
+        source = f"frequencies {words[src['freq']]}, shapes {words[src['shape']]}"
     return f"noise:       {', '.join(parts)} (standard deviations, {source})"
 
 

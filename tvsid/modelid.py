@@ -447,8 +447,8 @@ def from_judgement(verdict, kb, measured, *, strategy, result=None, evaluations,
     f = verdict.fits[name]
     boundary, _ = describe(frame, measured)
     added = added_mass_of(frame, f, verdict.std[name])
-    if verdict.equivalent:
-        log.warning("%s: the data cannot tell %s from %s (%s)", measured.source, name,
+    if verdict.equivalent:  # reported beside the answer, with the probabilities
+        log.info("%s: the data cannot tell %s from %s (%s)", measured.source, name,
                     ", ".join(verdict.equivalent), ", ".join(
                         f"P = {verdict.probabilities[n]:.2f}"
                         for n in [name, *verdict.equivalent]))

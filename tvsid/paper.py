@@ -142,10 +142,12 @@ PAPER_MODELS = ("cantilever", "cantilever_tip_mass", "supported", "supported_add
 OUTSIDE = "clamped_spring_supported"
 
 
-def search_runs(trials=100, noise_percent=10.0, seed=0, strategies=None):
+def search_runs(trials=100, noise_percent=10.0, seed=0, strategies=None, independent=True):
     """Fig. 8's runs: each model's measured response (exact transfer-matrix solution, not
     the models' own closed forms or FE) corrupted with ``noise_percent`` noise, ``trials``
     seeded trials each, identified by each strategy; ClSpring (outside R) too.
+
+    With ``independent``, :func:`independent_runs` too (truths off the prototypes' values).
 
     Returns rows per (true structure, strategy): correct fraction, evaluations C (min,
     mean, max), J (median, max), the models returned and how often ``exact`` was met.
@@ -181,11 +183,72 @@ def search_runs(trials=100, noise_percent=10.0, seed=0, strategies=None):
                          "C_min": min(C), "C_mean": float(np.mean(C)), "C_max": max(C),
                          "J_median": float(np.median(J)), "J_max": float(np.max(J))})
     return {"noise_percent": noise_percent, "trials": trials, "seed": seed,
-            "threshold": DEFAULT_THRESHOLD, "models_in_space": len(PAPER_MODELS), "rows": rows}
+            "threshold": DEFAULT_THRESHOLD, "models_in_space": len(PAPER_MODELS), "rows": rows,
+            "independent": independent_runs(min(trials, INDEPENDENT_TRIALS), noise_percent,
+                                            seed, strategies) if independent else None}
+
+
+INDEPENDENT_TRIALS = 20
+
+
+def _drawn_truth(kb, truth, rng):
+    """A truth of ``truth``'s form off its prototype's values: E and density within 0.3%,
+    an added mass of 0.05-0.5 beam masses (anywhere along a supported beam), ClSpring's
+    spring log-uniform over 0.1-100 tip stiffnesses."""
+    from dataclasses import replace
+
+    frame = kb[truth]
+    b = frame.get("beam").bare()
+    b = replace(b, youngs_modulus=b.youngs_modulus * (1 + rng.uniform(-3e-3, 3e-3)),
+                density=b.density * (1 + rng.uniform(-3e-3, 3e-3)))
+    if truth == "cantilever_tip_mass":
+        b = b.with_mass(b.length, rng.uniform(0.05, 0.5) * b.mass)
+    elif truth == "supported_added_mass":
+        b = b.with_mass(rng.uniform(0.05, 0.95) * b.length, rng.uniform(0.05, 0.5) * b.mass)
+    elif truth == OUTSIDE:
+        b = b.with_spring(b.length, translational=3 * b.EI / b.length**3
+                          * 10 ** rng.uniform(-1, 2))
+    return b
+
+
+def independent_runs(trials=INDEPENDENT_TRIALS, noise_percent=10.0, seed=0, strategies=None):
+    """Fig. 8's runs again without the inverse crime: each trial's truth is drawn off the
+    prototype's values (:func:`_drawn_truth`), measured by transfer matrices at Fig. 8's
+    sensors with the paper's uniform noise, and identified by the statistical judgement
+    (each model at its best fit, the noise's standard deviation stated).  ClSpring is
+    right when it is not called exact."""
+    from models.transfer import transfer_modal_data
+
+    from .modelid import identify_model
+
+    strategies = [s for s in (strategies or ["best-first", "hill-climb"]) if s != "exhaustive"]
+    kb = beam_space()
+    x = np.asarray(SENSOR_FRACTIONS) * kb["structure"].get("length")
+    std = noise_percent / 100 / np.sqrt(3)  # of the uniform noise on +-p
+    rng = np.random.default_rng(seed)
+    rows = []
+    for truth in (*PAPER_MODELS, OUTSIDE):
+        measured = []
+        for t in range(trials):
+            exact = transfer_modal_data(_drawn_truth(kb, truth, rng), 5, x,
+                                        source=f"{truth} drawn (transfer matrices)")
+            measured.append(corrupt(exact, noise_percent, seed=seed + t))
+        for name in strategies:
+            runs = [identify_model(m, kb=kb, strategy=name, noise_freq=std, noise_shape=std)
+                    for m in measured]
+            right = [(not r.exact) if truth == OUTSIDE else truth in (r.model, *r.equivalent)
+                     for r in runs]
+            rows.append({"structure": truth, "strategy": name, "trials": trials,
+                         "correct": sum(right) / trials,
+                         "C_mean": float(np.mean([r.evaluations for r in runs])),
+                         "P_median": float(np.median([r.probabilities[r.model] for r in runs]))})
+    return {"trials": trials, "noise_percent": noise_percent, "rows": rows}
 
 
 def format_search(result):
-    out = [f"Fig. 8 runs: {result['trials']} trials per structure, {result['noise_percent']:g}% "
+    out = ["Fig. 8 runs as the paper ran them -- each truth the model itself at its "
+           "prototype's values (the inverse crime,", "kept for the paper's comparison): "
+           f"{result['trials']} trials per structure, {result['noise_percent']:g}% "
            f"noise on exact (transfer-matrix) responses; threshold J <= {result['threshold']}",
            f"N = {result['models_in_space']} models in R; ClSpring lies outside it", "",
            f"{'structure':<26} {'strategy':<11} {'correct':>7} {'exact':>6} {'C':>11} "
@@ -196,6 +259,15 @@ def format_search(result):
                                                      key=lambda kv: -kv[1]))
         out.append(f"{r['structure']:<26} {r['strategy']:<11} {100 * r['correct']:>6.0f}% "
                    f"{100 * r['exact_met']:>5.0f}% {c:>11} {r['J_median']:>7.3f}  {ret}")
+    ind = result.get("independent")
+    if ind:
+        out += ["", f"the same runs on independent truths ({ind['trials']} per structure, "
+                    f"drawn off the prototypes' values; each model at its best fit, the "
+                    f"noise's standard deviation stated, chi-square at alpha = 0.01):",
+                f"{'structure':<26} {'strategy':<11} {'correct':>7} {'C':>5} {'P med':>6}"]
+        for r in ind["rows"]:
+            out.append(f"{r['structure']:<26} {r['strategy']:<11} {100 * r['correct']:>6.0f}% "
+                       f"{r['C_mean']:>5.1f} {r['P_median']:>6.2f}")
     return "\n".join(out)
 
 

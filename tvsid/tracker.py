@@ -295,11 +295,14 @@ class Tracker:
         """The estimated noise a journal's earlier epochs carried."""
         for r in good:
             n = r.get("noise")
-            if isinstance(n, dict) and n.get("source") == "estimated" and isinstance(
-                    n.get("freq"), int | float):
-                self.estimated_noise = Noise(float(n["freq"]), None if n.get("shape") is None
-                                             else float(n["shape"]), "estimated",
-                                             dof=n.get("dof"), model=n.get("model"))
+            src = n.get("sources") if isinstance(n, dict) else None
+            if (isinstance(src, dict) and "estimated" in src.values()
+                    and isinstance(n.get("freq"), int | float)
+                    and isinstance(n.get("shape"), int | float)):
+                self.estimated_noise = Noise(float(n["freq"]), float(n["shape"]),
+                                             src.get("freq", "estimated"),
+                                             dof=n.get("dof"), model=n.get("model"),
+                                             shape_source=src.get("shape"))
                 return
 
     def header(self, **run):
@@ -389,7 +392,7 @@ class Tracker:
                            noise=noise, **self.noise)
             estimate, gap = res.estimate, res.gap
             if (self.kind == "chi2" and self.estimated_noise is None
-                    and res.judgement.noise.source == "estimated"):
+                    and res.judgement.estimated_here):
                 self.estimated_noise = res.judgement.noise
             self._adopt(res.model, res.added_mass)
         out = {k: getattr(res, k) for k in RECORD_KEYS}

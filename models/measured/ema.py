@@ -255,9 +255,14 @@ def extract(frfs, band=None, n_modes=None, *, near=None, max_order=40, tol_freq=
                                   f"measured ones only to {corr[j]:.2f} there (need "
                                   f"{min_correlation}); noise or a spurious pole")
     order = np.argsort(fn)
+    spread = np.array([c["spread_hz"] for c in chosen])[order]
+    # each frequency's standard deviation (DESIGN.md's frequency_std): its spread across
+    # model orders, at least the rounding of a value read off lines df apart (df / sqrt 12)
+    floor = df / np.sqrt(12.0)
     modal = ModalData(fn[order], normalize_shapes(normal[:, order]), frfs.positions,
-                      zeta[order], source=f"modes of {frfs.source}")
-    return Extraction(modal, np.array([c["spread_hz"] for c in chosen])[order],
+                      zeta[order], source=f"modes of {frfs.source}",
+                      frequency_std=np.maximum(spread, floor))
+    return Extraction(modal, spread,
                       np.array([c["orders"] for c in chosen])[order], corr[order], diagram,
                       R, frfs, band, snapped)
 

@@ -16,7 +16,7 @@ from tvsid.paper import OUTSIDE, PAPER_MODELS, search_runs
 
 @pytest.fixture(scope="module")
 def runs():
-    return search_runs(trials=100, noise_percent=10.0, seed=0)
+    return search_runs(trials=100, noise_percent=10.0, seed=0, independent=False)
 
 
 def test_best_first_identifies_the_right_model_in_95_percent(runs):
@@ -53,3 +53,16 @@ def test_c_per_run_is_eq23_without_a_threshold(truth):
     if net.children(result.path[1], 1):
         branching.append(len(net.children(result.path[1], 1)))
     assert result.evaluations == evaluations_irregular(branching)
+
+
+def test_the_fig8_runs_on_independent_truths_name_the_structures():
+    """Without the inverse crime (truths drawn off the prototypes' values, the statistical
+    judgement): best-first names each in-space structure in at least 3 of 4 trials (the
+    full 20-trial run is in ``tvsid paper search``)."""
+    from tvsid.paper import independent_runs
+
+    rows = independent_runs(trials=4, strategies=["best-first"])["rows"]
+    assert {r["structure"] for r in rows} == {*PAPER_MODELS, OUTSIDE}
+    for r in rows:
+        if r["structure"] != OUTSIDE:
+            assert r["correct"] >= 0.75, r

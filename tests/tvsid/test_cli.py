@@ -79,6 +79,19 @@ def test_identify_json_keys(measured_files, capsys):
     assert out["added_mass"]["mass"] == pytest.approx(0.1, rel=0.15)
     assert out["added_mass"]["position"] == pytest.approx(0.619 * 1.20015, abs=0.1)
     assert out["path"] == ["structure", "supported", "supported_added_mass"]
+    # the statistical judgement's keys (issue 13)
+    assert {"noise", "chi2", "dof", "p_value", "probabilities", "equivalent",
+            "fit_evaluations"} <= set(out)
+    assert out["noise"]["source"] == "estimated" and out["noise"]["freq"] > 0
+    assert out["J"] == out["chi2"] and out["dof"] > 0 and 0 <= out["p_value"] <= 1
+    assert abs(sum(out["probabilities"].values()) - 1) < 1e-9
+    assert max(out["probabilities"], key=out["probabilities"].get) == out["model"]
+    assert out["fit_evaluations"] > out["evaluations"]
+    assert out["added_mass"]["mass_std"] > 0 and out["added_mass"]["position_std"] > 0
+    assert main(["identify", "--measured", str(measured_files["supported_added_mass"]),
+                 "--noise-freq", "0.02", "--noise-shape", "0.02", "--alpha", "0.05"]) == 0
+    text = capsys.readouterr().out
+    assert "as stated" in text and "probability:" in text and "±" in text
 
 
 def test_identify_outside_the_space_and_from_a_kb_file(measured_files, capsys):

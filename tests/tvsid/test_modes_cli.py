@@ -46,6 +46,18 @@ def test_modes_writes_modal_data_that_identify_reads(frf_file, tmp_path, capsys)
         assert (tmp_path / "plots" / name).stat().st_size > 10_000
     md = read_modal(out)
     assert md.n_modes == 5 and md.damping_ratios is not None
+    # the stabilization spread is the frequencies' noise (at least a line's rounding)
+    js = tmp_path / "modes.json"
+    assert main(["modes", "--frf", str(path), "--band", "1", "170", "--modes", "5", "--out",
+                 str(js)]) == 0
+    capsys.readouterr()
+    std = read_modal(js).frequency_std
+    assert np.all(std >= 0.02 / np.sqrt(12) * (1 - 1e-12))
+    assert np.allclose(std, np.maximum(data["uncertainty_hz"], 0.02 / np.sqrt(12)))
+    assert main(["identify", "--measured", str(js), "--json"]) == 0
+    got = json.loads(capsys.readouterr().out)
+    assert got["model"] == "cantilever_tip_mass"
+    assert got["noise"]["sources"] == {"freq": "file", "shape": "estimated"}
     assert main(["identify", "--measured", str(out), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["model"] == "cantilever_tip_mass"
 
@@ -55,8 +67,12 @@ def test_identify_and_gap_take_the_frf_file_itself(frf_file, tmp_path, capsys):
     assert main(["identify", "--measured", str(path), "--band", "1", "170", "--modes", "5",
                  "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["model"] == "cantilever_tip_mass" and out["exact"]
+    assert out["model"] == "cantilever_tip_mass" and out["probabilities"][out["model"]] > 0.99
     assert out["added_mass"]["mass"] == pytest.approx(0.15, rel=0.05)
+    # the frequencies' noise is the stabilization spread (~0.015%): at that precision the
+    # Euler-Bernoulli models' want of shear (the FRFs are a Timoshenko beam's) shows
+    assert out["noise"]["sources"]["freq"] == "file" and out["noise"]["freq"] < 1e-3
+    assert not out["exact"] and out["gap"] is not None
     beam = tmp_path / "beam.toml"
     beam.write_text("[beam]\n" + "".join(f"{k} = {v}\n" for k, v in PAPER_BEAM.items()))
     assert main(["gap", "--beam", str(beam), "--measured", str(path), "--band", "1", "170",
