@@ -341,15 +341,21 @@ def _mesh(beam, n_elements):
     """Uniform nodes plus a node at every attachment and segment boundary.
 
     A uniform node closer than 0.3 of an element to such a feature is moved onto it
-    rather than kept beside it: a sliver element (0.1 mm in a 3 mm mesh, stiffness
+    rather than kept beside it (an attachment that close to an end gets no node: the end
+    stays): a sliver element (0.1 mm in a 3 mm mesh, stiffness
     ~1e7 times its neighbours') drowns the low eigenvalues in round-off (a mass with
     rotary inertia 0.1 mm off a node put the first mode 15% low)."""
     L = beam.length
     base = np.linspace(0.0, L, n_elements + 1)
-    extra = np.unique([a.position for a in beam.attachments]
-                      + [x for s in beam.segments for x in (s.start, s.end)])
+    h = L / n_elements
+    # an attachment within 0.3 of an element of an end (which stays) gets no node of its
+    # own: it acts inside the end element through the shape functions, where a node of
+    # its own would cut a sliver (a tip mass 0.9 mm inside a 33 mm mesh put mode 1 1.2%
+    # off, and made the response jump as the mass moved past 0.3 h)
+    inner = [a.position for a in beam.attachments
+             if 0.3 * h <= a.position <= L - 0.3 * h or a.position in (0.0, L)]
+    extra = np.unique(inner + [x for s in beam.segments for x in (s.start, s.end)])
     if extra.size:
-        h = L / n_elements
         near = np.min(abs(base[:, None] - extra[None, :]), axis=1) < 0.3 * h
         near[[0, -1]] = False  # the ends stay
         base = base[~near]

@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from models.beam import Beam, assemble
+from models.beam import Beam, assemble, fe_modal_data
 from models.dynstiff import count, mesh_for, rigid_modes
 from models.exact import classical_roots, frequencies, mode_shape
 from models.modal import mac, modal_analysis
@@ -151,3 +151,14 @@ def test_high_mode_shapes_agree_between_solvers_and_with_fe():
     fe = assemble(beam, 480)
     _, phi = modal_analysis(fe.K, fe.M, N)
     assert np.min(np.diag(mac(closed, fe.interpolation(x) @ phi))) > 0.999
+
+
+@pytest.mark.parametrize("x", [0.001, 0.01, 0.99, 0.999, 0.99909])
+def test_a_mass_near_an_end_cuts_no_sliver_element(x):
+    """A tip mass 0.9 mm inside a 33 mm mesh got a node of its own beside the end node:
+    the sliver element put mode 1 1.2% off (and the response jumped as the mass moved).
+    Against transfer matrices, to 1e-4 over six modes."""
+    b = Beam(length=1.0, width=0.04, height=0.04, youngs_modulus=70e9,
+             density=2700.0).with_mass(x, 1.3)
+    f = fe_modal_data(assemble(b, 30), 6, np.linspace(0, 1, 5)).frequencies_hz
+    assert np.allclose(f, transfer_frequencies(b, 6), rtol=1e-4)
