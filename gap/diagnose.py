@@ -2,13 +2,18 @@
 
 Each candidate effect of the library is fitted on the training modes (the lower ones) and
 scored on the held-out modes (by default the highest third): an effect that is real
-predicts modes it was not fitted to.  When no single effect halves the held-out gap,
-pairs are tried (the best single effect, then a second fitted on top).  ``none`` when the
-nominal gap is within the stated noise, ``unexplained`` when the best candidate shrinks
-the held-out gap by less than half, or leaves more than six noise units of it.  With frequency-only
-data, candidates that explain
-the data equally well are reported as equivalent (frequencies alone cannot tell a tip
-mass from a root rotational spring, for example).
+predicts modes it was not fitted to.  The candidates are judged by the statistics of
+identification (:mod:`search.stats`): each one's chi-square over every mode in the
+measurement's noise (the file's, stated, or estimated from the best-fitting candidate),
+its p-value, and BIC probabilities over all candidates.  ``none`` when the nominal model
+passes at significance ``alpha``; otherwise the most probable candidate that passes; when
+no single effect passes, pairs are fitted with all their parameters free together
+(started from the sequential fit and from the localization); ``unexplained`` when none
+passes.  With the noise estimated, the candidate it was read from is tested on its
+held-out modes against its training modes (an F test, free of the noise level).  With
+fewer than three modes nothing is held out: the evidence alone decides, and the report
+says so.  Candidates the data cannot tell apart (frequency-only data: a tip mass and a
+root spring) are listed as ``equivalent``, with their probabilities.
 """
 
 from __future__ import annotations
@@ -18,12 +23,16 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy import stats as _st
+
+from search.stats import ALPHA, judge, noise_of
+from search.stats import fit as stats_fit
 
 from .effects import EFFECTS, FitResult, fit_effect, response_of
 from .localize import gap_terms, residual_forces, strain_energy_change
 
-__all__ = ["NONE_LEVEL", "Diagnosis", "DiagnosisError", "Scored", "diagnose", "explains",
-           "fit_candidates", "fit_pairs", "localize", "select"]
+__all__ = ["NONE_LEVEL", "Diagnosis", "DiagnosisError", "Scored", "diagnose",
+           "fit_candidates", "fit_pairs", "localize"]
 
 log = logging.getLogger(__name__)
 
@@ -32,8 +41,6 @@ class DiagnosisError(ValueError):
     """A diagnosis that the data or the options given cannot support."""
 
 NONE_LEVEL = 2.0  # a nominal gap below 2 noise units is "within measurement noise"
-EXPLAINED = 0.5  # the held-out gap must at least halve ...
-REMAINING = 3 * NONE_LEVEL  # ... and what remains must be near the noise (6 noise units)
 
 
 @dataclass
@@ -51,6 +58,15 @@ class Diagnosis:
     equivalent: list = field(default_factory=list)
     per_mode_after: list = field(default_factory=list)
     fits: list = field(default_factory=list, repr=False)
+    # the statistical judgement (search.stats)
+    noise: dict = None
+    probabilities: dict = field(default_factory=dict)
+    uncertainty: dict = field(default_factory=dict)
+    location_interval: list | None = None
+    at_bound: bool = False
+    p_value: float | None = None
+    evidence_only: bool = False  # fewer than three modes: nothing held out
+    verdict: object = field(default=None, repr=False)
     beam: object = None  # the nominal beam grown by the effect found (None: none found)
     profile: tuple = None  # (x, residual-force profile) along the beam
     strain_energy: tuple = None  # (element mid-points, modal strain energy change)
@@ -62,10 +78,16 @@ class Diagnosis:
                 "gap_before": self.gap_before, "where": self.where, "effect": self.effect,
                 "location": self.location, "parameters": self.parameters,
                 "gap_after": self.gap_after, "shrink_heldout": self.shrink_heldout,
-                "ranking": self.ranking}
+                "ranking": self.ranking, "noise": self.noise,
+                "probabilities": self.probabilities, "equivalent": self.equivalent,
+                "uncertainty": self.uncertainty, "location_interval": self.location_interval,
+                "at_bound": self.at_bound, "p_value": self.p_value,
+                "evidence_only": self.evidence_only}
 
 
 def _gap(measured, md, modes, nf, ns):
+    if not list(modes):
+        return None
     terms = gap_terms(measured, md, modes, nf, ns)
     return math.sqrt(np.mean([t[3] for t in terms])) if terms else math.inf
 
@@ -95,12 +117,27 @@ class Scored:
 
     def rank(self):
         """Held-out first; below the noise floor the training fit decides."""
-        return (max(self.heldout, NONE_LEVEL), self.train)
+        return (max(self.heldout if self.heldout is not None else self.train, NONE_LEVEL),
+                self.train)
+
+    def apply(self, nominal, values):
+        """The beam of this candidate at ``values`` (a pair's: the first's then the
+        second's)."""
+        if self.first is None:
+            return self.fit.effect.apply(nominal, values)
+        k = len(self.first.values)
+        return self.fit.effect.apply(self.first.effect.apply(nominal, values[:k]), values[k:])
+
+    @property
+    def values(self):
+        return [*(self.first.values if self.first else []), *self.fit.values]
+
 
 
 @dataclass(frozen=True)
 class _Problem:
-    """The measurement split into training and held-out modes, with its noise."""
+    """The measurement split into training and held-out modes, with its noise (levels in
+    noise units for the fits' gap; ``noise`` the search.stats Noise)."""
 
     measured: object
     train: list
@@ -109,13 +146,16 @@ class _Problem:
     noise_shape: float
     n_model: int
     n_elements: int
+    noise: object = None
 
     def gap(self, md, modes):
         return _gap(self.measured, md, modes, self.noise_freq, self.noise_shape)
 
     def response(self, beam, theory="euler"):
-        return response_of(beam, self.n_model, self.measured.positions, theory=theory,
-                           n_elements=self.n_elements)
+        x = self.measured.positions
+        if x is None:  # frequencies alone: the shapes are not compared
+            x = np.array([0.0, beam.length])
+        return response_of(beam, self.n_model, x, theory=theory, n_elements=self.n_elements)
 
 
 def _check(nominal, measured, holdout, noise_freq, noise_shape, effects):
@@ -125,13 +165,17 @@ def _check(nominal, measured, holdout, noise_freq, noise_shape, effects):
         raise DiagnosisError(f"unknown effects {sorted(set(effects) - known)}; expected "
                              f"some of {sorted(known)}")
     for name, value in (("noise_freq", noise_freq), ("noise_shape", noise_shape)):
-        if not (math.isfinite(value) and value > 0):
+        if value is not None and not (math.isfinite(value) and value > 0):
             raise DiagnosisError(f"{name} must be a positive finite fraction (the gap is "
                                  f"measured in units of the noise), got {value!r}")
     n = measured.n_modes
-    if n < 3:
-        raise DiagnosisError(f"{measured.source}: the gap diagnosis needs at least three "
-                             f"modes, got {n}")
+    if n < 3:  # nothing to hold out: the evidence alone decides
+        if holdout:
+            raise DiagnosisError(f"holdout needs at least three modes (two to train on), "
+                                 f"got {n}")
+        if measured.positions is None and measured.shapes is not None:
+            raise DiagnosisError(f"{measured.source}: sensor positions are needed")
+        return list(range(n)), []
     if measured.positions is None:
         raise DiagnosisError(f"{measured.source}: sensor positions are needed")
     warning = measured.unresolvable_warning()
@@ -159,7 +203,8 @@ def localize(nominal, problem):
     where = {"modes": carrying, "position": None if rf is None else
              {"x": rf[2], "uncertainty": rf[3]}, "per_mode": per_mode}
     errs = np.abs([p["freq_error"] for p in per_mode])  # how the gap grows with the mode
-    growth = float(np.polyfit(np.arange(1, len(errs) + 1), errs, 1)[0])
+    growth = (float(np.polyfit(np.arange(1, len(errs) + 1), errs, 1)[0]) if len(errs) > 1
+              else 0.0)
     return {"before": (problem.gap(base, problem.train), problem.gap(base, problem.held)),
             "total": problem.gap(base, range(n)), "where": where,
             "profile": None if rf is None else (rf[0], rf[1], growth),
@@ -182,8 +227,11 @@ def fit_candidates(nominal, problem, candidates, executor=None):
                    r.effect.name) for r in fits]
 
 
-def fit_pairs(problem, singles, candidates, *, firsts=3):
-    """Each of the best ``firsts`` singles grown by a second effect, fitted on top."""
+def fit_pairs(nominal, problem, singles, candidates, *, firsts=3, seeds=()):
+    """Each of the best ``firsts`` singles grown by a second effect: the second fitted on
+    top of the first, then both effects' parameters fitted together (bounded least
+    squares on the training modes, started there and from ``seeds``: a position from the
+    localization for the located parameters)."""
     def train_gap(md):
         return problem.gap(md, problem.train)
 
@@ -196,95 +244,232 @@ def fit_pairs(problem, singles, candidates, *, firsts=3):
             second = fit_effect(e, first.fit.beam, train_gap, n_modes=problem.n_model,
                                 positions=problem.measured.positions,
                                 n_elements=problem.n_elements)
-            theory = ("timoshenko" if "timoshenko" in (e.theory, first.fit.effect.theory)
-                      else "euler")
-            out.append(Scored(second, problem.gap(problem.response(second.beam, theory),
-                                                  problem.held),
-                              f"{first.name}+{e.name}", first.fit))
+            pair = Scored(second, None, f"{first.fit.effect.label}+{e.label}", first.fit)
+            joint = _joint(nominal, problem, pair, seeds)
+            out.append(joint)
     return out
 
 
-def explains(candidate, before):
-    """Halves the held-out gap and leaves it near the noise floor, or -- when the held-out
-    modes were within noise to begin with -- keeps them there while it halves the
-    training gap."""
-    if candidate.heldout > REMAINING:  # what is left is still far above noise
-        return False
-    if _shrink(candidate, before) >= EXPLAINED:
-        return True
-    return (before[1] <= NONE_LEVEL and candidate.heldout <= NONE_LEVEL
-            and candidate.train <= max(NONE_LEVEL, EXPLAINED * before[0]))
+def _bounds(nominal, scored):
+    """(name, low, high[, "log"]) of a candidate's parameters on ``nominal``."""
+    out = []
+    parts = ([scored.first] if scored.first else []) + [scored.fit]
+    beam = nominal
+    for part in parts:
+        for name, (lo, hi), lg in zip(part.effect.parameters, part.effect.bounds(beam),
+                                      part.effect.log, strict=True):
+            label = f"{part.effect.label}: {name}" if scored.first else name
+            out.append((label, lo, hi, "log") if lg else (label, lo, hi))
+        beam = part.beam
+    return out
+
+
+def _evaluate(nominal, problem, scored):
+    theory = scored.theory
+
+    def evaluate(values):
+        try:
+            return problem.response(scored.apply(nominal, list(values)), theory)
+        except (ValueError, RuntimeError, np.linalg.LinAlgError):
+            return None  # past buckling, say: misses every mode
+    return evaluate
+
+
+def _joint(nominal, problem, pair, seeds):
+    """A pair with all its parameters fitted together; a :class:`Scored` whose ``fit``
+    holds the second effect's values and ``first`` the first's (both at the joint fit)."""
+    bounds = _bounds(nominal, pair)
+    start = [tuple(np.clip(pair.values, [b[1] for b in bounds], [b[2] for b in bounds]))]
+    for x in seeds:  # a located parameter started at the localization's position
+        guess = list(start[0])
+        for i, b in enumerate(bounds):
+            if b[0].endswith("position (m)"):
+                guess[i] = float(np.clip(x, b[1], b[2]))
+        start.append(tuple(guess))
+    f = stats_fit(pair.name, _evaluate(nominal, problem, pair), problem.measured,
+                  problem.noise, bounds, start, modes=problem.train, grid=False)
+    values = [f.values[b[0]] for b in bounds]
+    k = len(pair.first.values)
+    first_beam = pair.first.effect.apply(nominal, values[:k])
+    first = FitResult(pair.first.effect, values[:k], pair.first.train, first_beam)
+    beam = pair.fit.effect.apply(first_beam, values[k:])
+    md = problem.response(beam, pair.theory)
+    second = FitResult(pair.fit.effect, values[k:], problem.gap(md, problem.train), beam)
+    return Scored(second, problem.gap(md, problem.held), pair.name, first)
+
+
+def _stat(nominal, problem, scored, *, refit=True):
+    """The search.stats Fit of a fitted candidate: its best fit to every mode (bounded
+    least squares started at its training fit), the residuals there and their Jacobian
+    in the parameters' units; ``refit=False``: at the training fit's values."""
+    bounds = _bounds(nominal, scored)
+    evaluate = _evaluate(nominal, problem, scored)
+    name = scored.name if scored.first else scored.fit.effect.label
+    return stats_fit(name, evaluate, problem.measured, problem.noise, bounds,
+                     [tuple(scored.values)], modes=None if refit else problem.train,
+                     grid=False, starts=1 if refit else 0)
+
+
+def _nominal_fit(nominal, problem):
+    md = problem.response(nominal)
+    return stats_fit("none", lambda v: md, problem.measured, problem.noise)
+
+
+def _passes(verdict, name, problem, trained):
+    """Whether a candidate's fit passes at the verdict's alpha: its chi-square; for the
+    candidate the noise was estimated from, the held-out residuals of its training fit
+    against the training ones (F test: the noise level cancels), or -- nothing held out
+    -- no test at all."""
+    if verdict.estimated_here and verdict.noise.model == name:
+        if not problem.held:
+            return True
+        f = trained[name]
+        held_rows, train_rows = _rows(f, problem.held), _rows(f, problem.train)
+        r, _ = f.weighted(verdict.noise, problem.measured)
+        n_h = int(held_rows.sum())
+        dof_t = int(train_rows.sum()) - f.k - (0 if f.e_s is None else len(problem.train))
+        if dof_t <= 0:
+            return True
+        F = (r[held_rows] @ r[held_rows] / n_h) / (r[train_rows] @ r[train_rows] / dof_t)
+        return bool(_st.f.sf(F, n_h, dof_t) >= verdict.alpha)
+    return verdict.p_value[name] >= verdict.alpha
+
+
+def _rows(f, modes):
+    n = f.e_f.size
+    rows = np.zeros(n, bool)
+    rows[list(modes)] = True
+    if f.e_s is None:
+        return rows
+    return np.concatenate([rows, np.broadcast_to(rows, f.e_s.shape).ravel()])
 
 
 def _shrink(candidate, before):
-    return 1 - candidate.heldout / before[1] if before[1] > 0 else 0.0
+    if candidate.heldout is None or not before[1]:
+        return None
+    return 1 - candidate.heldout / before[1]
 
 
-def select(singles, pairs, before):
-    """The best-ranked candidate (a pair only when it ranks better than every single),
-    and its name ("unexplained" when it does not explain the gap)."""
-    chosen = min(singles, key=Scored.rank)
-    for p in pairs:
-        if p.rank() < chosen.rank():
-            chosen = p
-    return chosen, chosen.name if explains(chosen, before) else "unexplained"
-
-
-def diagnose(nominal, measured, *, holdout=None, noise_freq=0.005, noise_shape=0.05,
-             pairs=True, n_elements=30, executor=None, effects=None):
+def diagnose(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=None,
+             alpha=ALPHA, pairs=True, n_elements=30, executor=None, effects=None):
     """Diagnose the gap between the ``nominal`` Beam and ``measured`` ModalData.
 
-    localize -> fit the candidates (pairs when no single effect explains the gap) ->
-    select -> report.  Returns a :class:`Diagnosis`.  ``executor`` (a concurrent.futures
-    Executor) fits the candidates concurrently.  ``effects`` (names or labels of
-    :data:`EFFECTS`) limits the candidates; default: the whole library.
+    localize -> fit the candidates (pairs, jointly, when no single effect passes) ->
+    judge (:mod:`search.stats`) -> report.  The noise: the file's, else ``noise_freq`` /
+    ``noise_shape`` (relative standard deviations), else estimated.  Returns a
+    :class:`Diagnosis`.  ``executor`` (a concurrent.futures Executor) fits the candidates
+    concurrently.  ``effects`` (names or labels of :data:`EFFECTS`) limits the
+    candidates; default: the whole library.
     """
     train, held = _check(nominal, measured, holdout, noise_freq, noise_shape, effects)
     n = measured.n_modes
-    problem = _Problem(measured, train, held, noise_freq, noise_shape, n + 2, n_elements)
+    noise = noise_of(measured, noise_freq, noise_shape)
+    sf, ss = noise.sigmas(measured)  # provisional where unknown: the fits' weights
+    problem = _Problem(measured, train, held, float(np.median(sf)),
+                       1.0 if ss is None else float(np.median(ss)), n + 2, n_elements, noise)
     found = localize(nominal, problem)
-    before = found["before"]
-    common = dict(nominal=_describe(nominal),
-                  modes_used={"train": [i + 1 for i in train], "heldout": [i + 1 for i in held]},
-                  gap_before={"train": before[0], "heldout": before[1]}, where=found["where"],
-                  profile=found["profile"], strain_energy=found["strain_energy"],
-                  length=nominal.length)
-    if found["total"] <= NONE_LEVEL:
-        return Diagnosis(**common, effect="none", location=None, parameters={},
-                         gap_after={"train": before[0], "heldout": before[1]},
-                         shrink_heldout=0.0, ranking=[])
     candidates = [e for e in EFFECTS if e.applicable(nominal) and (
         effects is None or e.name in effects or e.label in effects)]
     singles = sorted(fit_candidates(nominal, problem, candidates, executor), key=Scored.rank)
+    stats = {"none": _nominal_fit(nominal, problem)}
+    stats.update({c.fit.effect.label: _stat(nominal, problem, c) for c in singles})
+    trained = {"none": stats["none"]}
+    trained.update({c.fit.effect.label: _stat(nominal, problem, c, refit=False)
+                    for c in singles})
+    by_name = {c.fit.effect.label: c for c in singles}
+    verdict = judge(list(stats.values()), measured, noise, alpha=alpha)
+    passing = [m for m in stats if _passes(verdict, m, problem, trained)]
     paired = []
-    if pairs and not explains(singles[0], before):
-        paired = fit_pairs(problem, singles, candidates)
-    chosen, name = select(singles, paired, before)
-    return _report(common, problem, singles, chosen, name, before)
+    if pairs and "none" not in passing and not [m for m in passing if m != "none"]:
+        rf = found["where"]["position"]
+        seeds = [] if rf is None else [rf["x"]]
+        paired = fit_pairs(nominal, problem, singles, candidates, seeds=seeds)
+        for c in paired:
+            stats[c.name] = _stat(nominal, problem, c)
+            trained[c.name] = _stat(nominal, problem, c, refit=False)
+            by_name[c.name] = c
+        verdict = judge(list(stats.values()), measured, noise, alpha=alpha)
+        passing = [m for m in stats if _passes(verdict, m, problem, trained)]
+    return _report(nominal, problem, found, verdict, passing, by_name)
 
 
-def _report(common, problem, singles, chosen, name, before):
-    """The Diagnosis of the candidate chosen."""
+def _name(label):
+    """The vocabulary's name of a candidate label ("support_flexibility@right" ->
+    "support_flexibility")."""
+    return "+".join(part.split("@")[0] for part in label.split("+"))
+
+
+def _report(nominal, problem, found, verdict, passing, by_name):
+    """The Diagnosis of the judgement."""
     measured = problem.measured
-    after_md = problem.response(chosen.fit.beam, chosen.theory)
-    after = (problem.gap(after_md, problem.train), problem.gap(after_md, problem.held))
-    equivalent = []
-    if measured.shapes is None and name != "unexplained":
-        equivalent = [r.fit.effect.label for r in singles if r is not chosen
-                      and explains(r, before) and r.rank()[0] <= chosen.rank()[0] + 0.5
-                      and r.train <= max(1.5 * chosen.train, chosen.train + 0.5)]
-    explained = name != "unexplained"
-    parameters = chosen.fit.parameters if explained else {}
-    if chosen.fit.effect.where and explained:
-        parameters = {**parameters, "end": chosen.fit.effect.where}
-    ranking = [{"effect": r.fit.effect.label, "heldout_after": r.heldout,
-                "parameters": r.fit.parameters} for r in singles]
-    return Diagnosis(**common, effect=name,
-                     location=chosen.fit.location if explained else None,
-                     parameters=parameters, gap_after={"train": after[0], "heldout": after[1]},
-                     shrink_heldout=float(_shrink(chosen, before)), ranking=ranking,
+    # the reported gaps (noise units) in the completed noise
+    full = verdict.noise
+    sf, ss = full.sigmas(measured)
+    report = _Problem(measured, problem.train, problem.held, float(np.median(sf)),
+                      1.0 if ss is None else float(np.median(ss)), problem.n_model,
+                      problem.n_elements, full)
+    base = report.response(nominal)
+    before = (report.gap(base, report.train), report.gap(base, report.held))
+    common = dict(nominal=_describe(nominal),
+                  modes_used={"train": [i + 1 for i in problem.train],
+                              "heldout": [i + 1 for i in problem.held]},
+                  gap_before={"train": before[0], "heldout": before[1]}, where=found["where"],
+                  profile=found["profile"], strain_energy=found["strain_energy"],
+                  length=nominal.length, noise=full.to_dict(),
+                  probabilities={k: v for k, v in verdict.probabilities.items()},
+                  evidence_only=not problem.held, verdict=verdict)
+    ranking = [{"effect": k, "heldout_after": by_name[k].heldout,
+                "parameters": by_name[k].fit.parameters if by_name[k].first is None else
+                dict(zip([b[0] for b in _bounds(nominal, by_name[k])], by_name[k].values,
+                         strict=True)),
+                "probability": verdict.probabilities[k], "p_value": verdict.p_value[k],
+                "passes": k in passing} for k in by_name]
+    ranking.sort(key=lambda r: -r["probability"])
+    if "none" in passing:
+        chosen, effect = "none", "none"
+    else:
+        ok = [m for m in passing if m != "none"]
+        chosen = max(ok, key=verdict.probabilities.get) if ok else max(
+            (m for m in verdict.fits if m != "none"), key=verdict.probabilities.get)
+        effect = _name(chosen) if ok else "unexplained"
+    explained = effect not in ("none", "unexplained")
+    equivalent = [m for m in passing if m != chosen and verdict.probabilities[m]
+                  * 10 >= verdict.probabilities[chosen]] if effect != "unexplained" else []
+    if chosen == "none":
+        return Diagnosis(**common, effect="none", location=None, parameters={},
+                         gap_after={"train": before[0], "heldout": before[1]},
+                         shrink_heldout=0.0, ranking=ranking, equivalent=equivalent,
+                         p_value=verdict.p_value["none"])
+    c = by_name[chosen]
+    after_md = report.response(c.fit.beam, c.theory)
+    after = (report.gap(after_md, report.train), report.gap(after_md, report.held))
+    scored = Scored(c.fit, after[1], c.name, c.first)
+    parameters = {}
+    location = interval = None
+    std = verdict.std[chosen]
+    at_bound = bool(verdict.fits[chosen].at_bound)
+    if explained:
+        parameters = dict(ranking[[r["effect"] for r in ranking].index(chosen)]
+                          ["parameters"])
+        ends = [p.effect.where for p in ([c.first] if c.first else []) + [c.fit]
+                if p.effect.where]
+        if ends:
+            parameters["end"] = ends[-1] if len(ends) == 1 else ends
+        location = c.fit.location if c.fit.location is not None else (
+            c.first.location if c.first is not None else None)
+        positions = [k for k in std if k.endswith("position (m)")]
+        if positions and std[positions[0]] is not None:
+            x, s = verdict.fits[chosen].values[positions[0]], std[positions[0]]
+            interval = [max(0.0, x - 2 * s), min(nominal.length, x + 2 * s)]
+    return Diagnosis(**common, effect=effect, location=location, parameters=parameters,
+                     gap_after={"train": after[0], "heldout": after[1]},
+                     shrink_heldout=_shrink(scored, before), ranking=ranking,
                      equivalent=equivalent,
                      per_mode_after=gap_terms(measured, after_md, range(measured.n_modes),
-                                              problem.noise_freq, problem.noise_shape),
-                     fits=[r.fit for r in singles],
-                     beam=chosen.fit.beam if explained else None)
+                                              report.noise_freq, report.noise_shape),
+                     fits=[r.fit for r in by_name.values()],
+                     beam=c.fit.beam if explained else None,
+                     uncertainty=std if explained else {},
+                     location_interval=interval, at_bound=at_bound,
+                     p_value=verdict.p_value[chosen])
+

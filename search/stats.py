@@ -153,11 +153,14 @@ def noise_of(measured, freq=None, shape=None):
 
 def residuals(measured, model, n_modes=None):
     """Relative residuals ``(e_f, e_s)`` of a model's ModalData against ``measured``:
-    ``e_f`` per measured mode, ``e_s`` (sensors x modes, or None without shapes)."""
+    ``e_f`` per measured mode, ``e_s`` (sensors x modes, or None without shapes); a model
+    of None (no response) misses every mode."""
     n = measured.n_modes if n_modes is None else min(n_modes, measured.n_modes)
     f_m = measured.frequencies_hz[:n]
     e_f = np.full(n, MISSING)
     e_s = None if measured.shapes is None else np.full((measured.shapes.shape[0], n), MISSING)
+    if model is None:  # a response that cannot be computed (a beam past buckling)
+        return e_f, e_s
     shapes = _shapes_at(model, measured.positions)
     for i, j, _ in pair(measured, model, n_modes=n):
         e_f[i] = model.frequencies_hz[j] / f_m[i] - 1.0
@@ -237,17 +240,27 @@ class Fit:
         return self.chi2(noise, measured) + self.k * max(math.log(self.n), 2.0)
 
 
-def fit(name, evaluate, measured, noise, parameters=(), seeds=(), *, max_nfev=40):
+def fit(name, evaluate, measured, noise, parameters=(), seeds=(), *, max_nfev=40,
+        modes=None, grid=True, starts=2):
     """Fit a candidate: ``evaluate(values) -> ModalData`` (values a tuple in the order of
     ``parameters``, each ``(name, low, high)`` or ``(name, low, high, "log")``), seeded at
     ``seeds`` (tuples) and a three-point grid per parameter, its residuals weighted by
     ``noise`` (provisional levels where unknown).  The seeds are screened with one call
-    each and the two best refined by bounded least squares; the result never scores worse
-    than its best seed, so a child whose parameters reach its parent (a mass of zero) never
-    fits worse than the parent."""
+    each and the ``starts`` best refined by bounded least squares; the result never scores
+    worse than its best seed, so a child whose parameters reach its parent (a mass of zero)
+    never fits worse than the parent.  ``modes`` (indices) restricts the residuals fitted
+    to those modes (the gap diagnosis's training modes); the Fit holds every mode's.
+    ``grid=False`` starts from the seeds alone."""
     calls = [0]
     sf, ss = noise.sigmas(measured)
     w_s = None if ss is None else np.broadcast_to(1.0 / ss, measured.shapes.shape).ravel()
+    keep = None
+    if modes is not None:
+        n = measured.n_modes
+        rows = np.zeros(n, bool)
+        rows[list(modes)] = True
+        keep = rows if ss is None else np.concatenate(
+            [rows, np.broadcast_to(rows, measured.shapes.shape).ravel()])
 
     def rel(values):
         calls[0] += 1
@@ -256,7 +269,8 @@ def fit(name, evaluate, measured, noise, parameters=(), seeds=(), *, max_nfev=40
 
     def vector(e_f, e_s):
         r = e_f / sf
-        return r if e_s is None else np.concatenate([r, e_s.ravel() * w_s])
+        r = r if e_s is None else np.concatenate([r, e_s.ravel() * w_s])
+        return r if keep is None else r[keep]
 
     if not parameters:
         e_f, e_s = rel(())
@@ -270,7 +284,7 @@ def fit(name, evaluate, measured, noise, parameters=(), seeds=(), *, max_nfev=40
 
     def to_theta(u):  # u in [0, 1] per parameter
         x = lo_u + np.clip(u, 0.0, 1.0) * (hi_u - lo_u)
-        return np.where(logs, np.exp(x), x)
+        return np.where(logs, np.exp(np.where(logs, x, 0.0)), x)
 
     def to_u(theta):
         theta = np.clip(np.asarray(theta, dtype=float), lo, hi)
@@ -285,15 +299,17 @@ def fit(name, evaluate, measured, noise, parameters=(), seeds=(), *, max_nfev=40
             cache[key] = vector(*rel(to_theta(np.asarray(key))))
         return cache[key]
 
-    grid = [np.array(g) for g in np.stack(np.meshgrid(
-        *[[0.15, 0.5, 0.85]] * len(parameters), indexing="ij"), -1).reshape(-1, len(parameters))]
-    starts = [to_u(s) for s in seeds] + grid
-    scored = sorted(((float(r_of(u) @ r_of(u)), i, u) for i, u in enumerate(starts)),
+    points = [to_u(s) for s in seeds]
+    if grid or not points:
+        points += [np.array(g) for g in np.stack(np.meshgrid(
+            *[[0.15, 0.5, 0.85]] * len(parameters), indexing="ij"), -1).reshape(
+                -1, len(parameters))]
+    scored = sorted(((float(r_of(u) @ r_of(u)), i, u) for i, u in enumerate(points)),
                     key=lambda t: (t[0], t[1]))
     best_cost, _, best_u = scored[0]
     tried = []
     for _, _, u in scored:
-        if len(tried) == 2:
+        if len(tried) == starts:
             break
         if any(np.max(abs(u - t)) < 0.05 for t in tried):
             continue

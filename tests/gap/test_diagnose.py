@@ -29,9 +29,13 @@ def test_a_local_stiffness_loss_is_found_and_placed():
     assert d.shrink_heldout > 0.7
     xm, change = d.strain_energy  # the weakened elements gain strain energy
     assert xm[int(np.argmax(change))] == pytest.approx(0.6, abs=0.1)
-    assert set(d.to_dict()) == {"nominal", "modes_used", "gap_before", "where", "effect",
+    assert set(d.to_dict()) >= {"nominal", "modes_used", "gap_before", "where", "effect",
                                 "location", "parameters", "gap_after", "shrink_heldout",
-                                "ranking"}
+                                "ranking", "noise", "probabilities", "equivalent",
+                                "uncertainty", "location_interval", "at_bound"}
+    lo, hi = d.location_interval
+    assert lo < 0.6 < hi and hi - lo < 0.2  # the truth's centre inside a narrow interval
+    assert d.probabilities["local_stiffness_loss"] > 0.9 and not d.at_bound
     assert d.modes_used == {"train": [1, 2, 3, 4], "heldout": [5, 6]}
     assert {"mode", "freq_error", "mac"} == set(d.where["per_mode"][0])
 
@@ -62,8 +66,8 @@ def test_shear_deformation_from_a_2d_continuum():
 
 def test_bad_input():
     few = measured(BEAM).first(2)
-    with pytest.raises(ValueError, match="at least three modes"):
-        diagnose(BEAM, few)
+    with pytest.raises(ValueError, match="holdout needs at least three modes"):
+        diagnose(BEAM, few, holdout=1)
     with pytest.raises(ValueError, match="holdout"):
         diagnose(BEAM, measured(BEAM), holdout=5)
 
