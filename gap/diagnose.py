@@ -235,12 +235,15 @@ def fit_pairs(nominal, problem, singles, candidates, *, firsts=3, seeds=()):
     def train_gap(md):
         return problem.gap(md, problem.train)
 
-    out = []
+    out, seen = [], set()
     for first in sorted(singles, key=Scored.rank)[:firsts]:
         for e in candidates:
             if e.label == first.fit.effect.label or not e.applicable(first.fit.beam) or (
                     e.theory != "euler" and first.fit.effect.theory != "euler"):
                 continue
+            if frozenset([first.fit.effect.label, e.label]) in seen:
+                continue  # the same pair the other way round: one joint fit
+            seen.add(frozenset([first.fit.effect.label, e.label]))
             second = fit_effect(e, first.fit.beam, train_gap, n_modes=problem.n_model,
                                 positions=problem.measured.positions,
                                 n_elements=problem.n_elements)
@@ -298,16 +301,25 @@ def _joint(nominal, problem, pair, seeds):
     return Scored(second, problem.gap(md, problem.held), pair.name, first)
 
 
-def _stat(nominal, problem, scored, *, refit=True):
+def _stat(nominal, problem, scored, *, refit=True, seeds=()):
     """The search.stats Fit of a fitted candidate: its best fit to every mode (bounded
-    least squares started at its training fit), the residuals there and their Jacobian
-    in the parameters' units; ``refit=False``: at the training fit's values."""
+    least squares started at its training fit and, for a located effect, at each of the
+    localization's positions ``seeds``), the residuals there and their Jacobian in the
+    parameters' units; ``refit=False``: at the training fit's values."""
     bounds = _bounds(nominal, scored)
     evaluate = _evaluate(nominal, problem, scored)
     name = scored.name if scored.first else scored.fit.effect.label
-    return stats_fit(name, evaluate, problem.measured, problem.noise, bounds,
-                     [tuple(scored.values)], modes=None if refit else problem.train,
-                     grid=False, starts=1 if refit else 0)
+    starts = [tuple(scored.values)]
+    for x in seeds if refit else ():
+        guess = list(starts[0])
+        located = [i for i, b in enumerate(bounds) if b[0].endswith("position (m)")]
+        for i in located:
+            guess[i] = float(np.clip(x, bounds[i][1], bounds[i][2]))
+        if located:
+            starts.append(tuple(guess))
+    return stats_fit(name, evaluate, problem.measured, problem.noise, bounds, starts,
+                     modes=None if refit else problem.train, grid=False,
+                     starts=len(starts) if refit else 0)
 
 
 def _nominal_fit(nominal, problem):
@@ -372,7 +384,10 @@ def diagnose(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=No
         effects is None or e.name in effects or e.label in effects)]
     singles = sorted(fit_candidates(nominal, problem, candidates, executor), key=Scored.rank)
     stats = {"none": _nominal_fit(nominal, problem)}
-    stats.update({c.fit.effect.label: _stat(nominal, problem, c) for c in singles})
+    rf = found["where"]["position"]
+    seeds = [] if rf is None else [rf["x"]]
+    stats.update({c.fit.effect.label: _stat(nominal, problem, c, seeds=seeds)
+                  for c in singles})
     trained = {"none": stats["none"]}
     trained.update({c.fit.effect.label: _stat(nominal, problem, c, refit=False)
                     for c in singles})
@@ -381,8 +396,6 @@ def diagnose(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=No
     passing = [m for m in stats if _passes(verdict, m, problem, trained)]
     paired = []
     if pairs and "none" not in passing and not [m for m in passing if m != "none"]:
-        rf = found["where"]["position"]
-        seeds = [] if rf is None else [rf["x"]]
         paired = fit_pairs(nominal, problem, singles, candidates, seeds=seeds)
         for c in paired:
             stats[c.name] = _stat(nominal, problem, c)

@@ -6,8 +6,9 @@ beam theory to use); values live in a box of physical bounds; fitting minimises 
 on training modes (scipy.optimize, bounded; stiffnesses and masses in log space).
 
 Families (the net's first level) and effects (its second): boundary
-(support_flexibility), mass (added_mass), stiffness (stiffness_scale,
-local_stiffness_loss, axial_load) and section theory (shear_deformation).
+(support_flexibility; rotational_restraint of a pinned end), mass (added_mass),
+stiffness (stiffness_scale, local_stiffness_loss, axial_load) and section theory
+(shear_deformation).
 """
 
 from __future__ import annotations
@@ -38,6 +39,18 @@ def _pcr(beam):
     return math.pi**2 * beam.EI / beam.length**2  # N: pinned-pinned Euler load
 
 
+# the Euler buckling load of each end pair, in pinned-pinned loads (Timoshenko & Gere,
+# Theory of Elastic Stability, Table 2-1: effective lengths 2L, 0.699L, 0.5L, L)
+_BUCKLING = {frozenset(["clamped", "free"]): 0.25, frozenset(["clamped", "pinned"]): 2.046,
+             frozenset(["clamped"]): 4.0, frozenset(["pinned"]): 1.0,
+             frozenset(["clamped", "sliding"]): 1.0, frozenset(["pinned", "sliding"]): 0.25}
+
+
+def _buckling(beam):
+    """N: the beam's own Euler load (its end pair's; the pinned-pinned one otherwise)."""
+    return _BUCKLING.get(frozenset([beam.left, beam.right]), 1.0) * _pcr(beam)
+
+
 @dataclass(frozen=True)
 class Effect:
     """One effect: named parameters with (low, high) bounds, ``apply(beam, values)``."""
@@ -57,6 +70,9 @@ class Effect:
         return f"{self.name}@{self.where}" if self.where else self.name
 
     def applicable(self, beam):
+        if self.name == "rotational_restraint":
+            sides = ("left", "right") if self.where == "both" else (self.where,)
+            return all(getattr(beam, s) == "pinned" for s in sides)
         return not self.where or _end_effect(beam, self.where) is not None
 
 
@@ -92,9 +108,27 @@ def _local_loss(beam, values):
     return beam.with_segment(a, b, stiffness_factor=factor)
 
 
+def _restraint(side):
+    """A pinned end gaining rotational restraint (a bolted support): it stays pinned, with
+    a rotational spring; ``side="both"``: both pinned ends, alike (one bolted detail used
+    twice)."""
+    def apply(beam, values):
+        ends = (0.0, beam.length) if side == "both" else (
+            (0.0,) if side == "left" else (beam.length,))
+        for x in ends:
+            beam = beam.with_spring(x, rotational=values[0])
+        return beam
+
+    return Effect("rotational_restraint", "boundary", side, ("stiffness (N m/rad)",),
+                  lambda b: [(1e-3 * _rot(b), 1e3 * _rot(b))], (True,), apply)
+
+
 EFFECTS = (
     _support("left"),
     _support("right"),
+    _restraint("left"),
+    _restraint("right"),
+    _restraint("both"),
     Effect("added_mass", "mass", "", ("position (m)", "mass (kg)"),
            lambda b: [(0.0, b.length), (1e-3 * b.mass, 3.0 * b.mass)], (False, True),
            lambda b, v: b.with_mass(v[0], v[1]), located=True),
@@ -104,8 +138,10 @@ EFFECTS = (
     Effect("local_stiffness_loss", "stiffness", "", ("position (m)", "factor on EI"),
            lambda b: [(0.0, b.length), (0.05, 1.0)], (False, False), _local_loss,
            located=True),
+    # from 0.95 of the beam's own buckling load in compression to 50 pinned-pinned loads
+    # of tension (a compression of 0.3 Pcr was outside the old -0.2 Pcr bound)
     Effect("axial_load", "stiffness", "", ("axial load (N, tension +)",),
-           lambda b: [(-0.2 * _pcr(b), 50.0 * _pcr(b))], (False,),
+           lambda b: [(-0.95 * _buckling(b), 50.0 * _pcr(b))], (False,),
            lambda b, v: b.with_axial_load(v[0])),
     Effect("shear_deformation", "section theory", "", (), lambda b: [], (),
            lambda b, v: b, theory="timoshenko"),
@@ -148,6 +184,8 @@ class FitResult:
     @property
     def location(self):
         """Where on the beam the effect acts (m from the left end), or None."""
+        if self.effect.where == "both":  # both ends: no one place
+            return None
         if self.effect.where:
             return 0.0 if self.effect.where == "left" else float(self.beam.length)
         if self.effect.located:

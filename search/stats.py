@@ -53,6 +53,12 @@ __all__ = ["ALPHA", "Fit", "Judgement", "Noise", "StatsError", "fit", "judge", "
            "residuals"]
 
 ALPHA = 0.01  # the default significance of the goodness-of-fit test
+# the models' own numerical error in a frequency, relative, added in quadrature to every
+# frequency's noise: the 30- and 40-element FE models of the gap library and the spaces
+# are within 7.5e-5 of exact transfer matrices over six modes (tests/models/test_roots.py);
+# a frequency read off a stabilization chart to 0.007% would otherwise be judging the
+# discretisation, not the structure
+MODEL_PRECISION = 1e-4
 MISSING = 1.0  # relative residual of a measured mode the model has no partner for
 EQUIVALENT_ODDS = 10.0  # posterior odds below which the data cannot tell two candidates apart
 
@@ -108,6 +114,7 @@ class Noise:
         else:
             level = self.freq if self.freq is not None else (self.shape or 0.01)
             sf = np.full(n, level)
+        sf = np.sqrt(sf**2 + MODEL_PRECISION**2)
         ss = None
         if measured.shapes is not None:
             if self.shape_per_mode is not None:

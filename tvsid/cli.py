@@ -94,8 +94,6 @@ def _demo(args):
     return result, format_demo
 
 
-# the gap diagnosis's default noise (relative frequency, shape) until it estimates its own
-GAP_NOISE = (0.005, 0.05)
 MEASURED = ("modal data (.uff/.unv datasets 15 + 55, or .json), or a UFF file of FRFs "
             "(dataset 58), whose modes are extracted first")
 
@@ -134,10 +132,8 @@ def _gap(args):
     beam = read_beam(args.beam)
     measured = _read_measured(args.measured, args)
     with executor(args.scheduler, args.workers) as ex:
-        d = diagnose(beam, measured, holdout=args.holdout,
-                     noise_freq=GAP_NOISE[0] if args.noise_freq is None else args.noise_freq,
-                     noise_shape=GAP_NOISE[1] if args.noise_shape is None else args.noise_shape,
-                     executor=ex)
+        d = diagnose(beam, measured, holdout=args.holdout, noise_freq=args.noise_freq,
+                     noise_shape=args.noise_shape, alpha=args.alpha, executor=ex)
     if args.plot:
         path = plot_diagnosis(d, args.plot)
         print(f"tvsid gap: plots written to {path}", file=sys.stderr)
@@ -368,11 +364,11 @@ def _noise_args(parser):
     parser.add_argument("--noise-freq", type=_positive, default=None,
                         help="relative standard deviation of the measured frequencies "
                              "(default: the file's frequency_std, else estimated from the "
-                             "data; tvsid gap: 0.005)")
+                             "data)")
     parser.add_argument("--noise-shape", type=_positive, default=None,
                         help="relative standard deviation of the mode-shape entries, of "
                              "each mode's largest (default: the file's shape_std, else "
-                             "estimated; tvsid gap: 0.05)")
+                             "estimated)")
 
 
 def _json(parser, help="print JSON on stdout (and nothing else there)"):
@@ -423,6 +419,9 @@ def _gap_args(parser):
     parser.add_argument("--measured", required=True, help=MEASURED)
     parser.add_argument("--holdout", type=_count, default=None,
                         help="held-out modes, the highest (default: a third)")
+    parser.add_argument("--alpha", type=_probability, default=0.01,
+                        help="significance at which a candidate's fit passes the "
+                             "chi-square test (default 0.01)")
     _plot("folder for the pictures")(parser)
 
 

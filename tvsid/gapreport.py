@@ -13,7 +13,8 @@ def format_diagnosis(d):
     out = [f"nominal: {d.nominal}",
            f"modes: train {d.modes_used['train']}, held out {d.modes_used['heldout']}",
            f"gap before (noise units): train {d.gap_before['train']:.2f}, held out "
-           f"{d.gap_before['heldout']:.2f}", "",
+           + ("-" if d.gap_before["heldout"] is None else f"{d.gap_before['heldout']:.2f}"),
+           "",
            f"{'mode':>4} {'freq error':>10} {'MAC':>7} {'after: freq error':>18} {'MAC':>7}"]
     after = {t[0] + 1: t for t in d.per_mode_after}
     for p in d.where["per_mode"]:
@@ -29,18 +30,54 @@ def format_diagnosis(d):
         xm, change = d.strain_energy
         out.append(f"largest modal strain energy gain in the element at x = "
                    f"{xm[int(np.argmax(change))]:.3f} m")
-    out += ["", f"effect: {d.effect}" + (f" at {d.location:.4g} m" if d.location is not None
-                                         else "")]
+    out += ["", summary(d)]
+    if d.noise:
+        from .identifyreport import format_noise
+
+        out.append(format_noise(d.noise))
     for k, v in d.parameters.items():
-        out.append(f"  {k}: {v:.5g}" if isinstance(v, float) else f"  {k}: {v}")
+        std = d.uncertainty.get(k) if isinstance(v, float) else None
+        out.append(f"  {k}: {v:.5g}" + ("" if std is None else f" ± {std:.2g}")
+                   if isinstance(v, float) else f"  {k}: {v}")
+    if d.location_interval:
+        lo, hi = d.location_interval
+        out.append(f"  location interval (2 standard errors): {lo:.4g}-{hi:.4g} m")
+    if d.at_bound:
+        out.append("  the fit ends on a bound of the effect's physical range: read it as a "
+                   "limit, not a value")
     if d.equivalent:
-        out.append("  equivalent from frequencies alone: " + ", ".join(d.equivalent))
-    out.append(f"gap after: train {d.gap_after['train']:.2f}, held out "
-               f"{d.gap_after['heldout']:.2f}; held-out shrink {100 * d.shrink_heldout:.1f}%")
+        out.append("  the data cannot tell it from: " + ", ".join(
+            f"{e} (P = {d.probabilities.get(e, 0):.2f})" for e in d.equivalent))
+    if d.gap_after["heldout"] is not None and d.shrink_heldout is not None:
+        out.append(f"gap after: train {d.gap_after['train']:.2f}, held out "
+                   f"{d.gap_after['heldout']:.2f}; held-out shrink "
+                   f"{100 * d.shrink_heldout:.1f}%")
     if d.ranking:
-        out += ["", "ranking (held-out gap after each candidate):"]
-        out += [f"  {r['effect']:<28} {r['heldout_after']:8.2f}" for r in d.ranking]
+        out += ["", f"{'candidate':<44} {'P':>6} {'p-value':>8} {'held-out gap':>12}"]
+        for r in d.ranking:
+            h = "-" if r["heldout_after"] is None else f"{r['heldout_after']:.2f}"
+            out.append(f"  {r['effect']:<42} {r['probability']:>6.3f} {r['p_value']:>8.2g} "
+                       f"{h:>12}")
     return "\n".join(out)
+
+
+def summary(d):
+    """What the diagnosis found, in one sentence that never contradicts itself."""
+    few = " (fewer than three modes: nothing held out, the evidence alone decides)" \
+        if d.evidence_only else ""
+    if d.effect == "none":
+        return (f"gap: none -- the nominal model fits the data within their noise "
+                f"(p = {d.p_value:.2g}){few}")
+    if d.effect == "unexplained":
+        return ("gap: unexplained -- no effect of the library, single or paired, fits the "
+                f"data within their noise{few}")
+    where = "" if d.location is None else f" at {d.location:.4g} m"
+    prob = d.probabilities.get(d.effect) or max(
+        (v for k, v in d.probabilities.items() if k.split("@")[0] == d.effect), default=0.0)
+    shrink = ("" if d.shrink_heldout is None else
+              f"; the held-out gap shrinks {100 * d.shrink_heldout:.0f}%")
+    return (f"gap: {d.effect}{where} (P = {prob:.2f}, p = {d.p_value:.2g}) -- the nominal "
+            f"model lacks it{shrink}{few}")
 
 
 def plot_diagnosis(d, folder):

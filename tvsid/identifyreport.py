@@ -72,6 +72,14 @@ def format_identification(out):
     if out.get("gap"):
         g = out["gap"]
         where = "" if g["location"] is None else f" at {g['location']:.4g} m"
-        lines.append(f"gap:         {g['effect']}{where}, held-out gap shrinks "
-                     f"{100 * g['shrink_heldout']:.0f}%: the model space lacks this effect")
+        if g["effect"] == "none":
+            lines.append("gap:         none: the best model fits within the noise")
+        elif g["effect"] == "unexplained":
+            lines.append("gap:         unexplained: no effect of the library explains the "
+                         "misfit")
+        else:
+            shrink = ("" if g["shrink_heldout"] is None else
+                      f", held-out gap shrinks {100 * g['shrink_heldout']:.0f}%")
+            lines.append(f"gap:         {g['effect']}{where}{shrink}: the model space lacks "
+                         f"this effect")
     return "\n".join(lines)

@@ -485,8 +485,8 @@ def fig10(trials=20, noise_percent=10.0, seed=0):
         for t in range(trials):
             measured = corrupt(exact, noise_percent, seed=seed + t)
             # the paper's J (eq. 29) and threshold: the reproduction as the paper ran it
-            noise = {"noise_freq": noise_percent / 100, "noise_shape": noise_percent / 100,
-                     "kind": "relative"}
+            std = noise_percent / 100 / np.sqrt(3)  # the gap step's: of the uniform noise
+            noise = {"noise_freq": std, "noise_shape": std, "kind": "relative"}
             res = identify(measured, truth=truth, **noise)
             models[res.model] = models.get(res.model, 0) + 1
             effect = res.gap.effect if res.gap else "not diagnosed (exact)"

@@ -46,7 +46,11 @@ def test_gap_json_has_exactly_the_keys(files, tmp_path):
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert set(out) == {"nominal", "modes_used", "gap_before", "where", "effect", "location",
-                        "parameters", "gap_after", "shrink_heldout", "ranking"}
+                        "parameters", "gap_after", "shrink_heldout", "ranking", "noise",
+                        "probabilities", "equivalent", "uncertainty", "location_interval",
+                        "at_bound", "p_value", "evidence_only"}
+    assert out["noise"]["sources"] == {"freq": "estimated", "shape": "stated"}
+    assert abs(sum(out["probabilities"].values()) - 1) < 1e-9 and out["at_bound"] is False
     assert out["effect"] == "added_mass" and out["location"] == pytest.approx(0.8, abs=0.12)
     assert set(out["where"]) == {"modes", "position", "per_mode"}
     assert (tmp_path / "gap.png").exists()
@@ -66,7 +70,11 @@ def test_gap_bad_beam_exits_2(files, tmp_path, edit, message):
 
 
 def test_gap_too_few_modes_and_positions_outside(files, tmp_path):
+    # two modes: nothing to hold out, judged by the evidence alone (was refused)
     r = run("gap", "--beam", files / "beam.toml", "--measured", files / "two.json")
+    assert r.returncode == 0 and "the evidence alone decides" in r.stdout, r.stderr
+    r = run("gap", "--beam", files / "beam.toml", "--measured", files / "two.json",
+            "--holdout", "1")
     assert r.returncode == 2 and "three modes" in r.stderr
     short = tmp_path / "short.toml"
     short.write_text(SPEC.replace("length = 1.2", "length = 0.5"))

@@ -1,0 +1,88 @@
+"""The withheld-effect cases a new user tried (issue 14), on transfer-matrix truths off
+every candidate's own form or values: brass, titanium and steel beams, effects at new
+places, a pair, noise stated and not."""
+
+import numpy as np
+import pytest
+
+from gap import diagnose
+from models.beam import Beam
+from models.modal import ModalData, corrupt
+from models.transfer import transfer_frequencies, transfer_modal_data
+
+STEEL = dict(width=0.03, height=0.01, youngs_modulus=205e9, density=7850.0)
+TITANIUM = dict(width=0.025, height=0.008, youngs_modulus=114e9, density=4430.0)
+BRASS = dict(width=0.02, height=0.006, youngs_modulus=100e9, density=8500.0)
+
+
+def _measure(truth, percent, seed=3):
+    x = np.linspace(0, truth.length, 9)
+    x[1:-1] += np.random.default_rng(1).uniform(-0.02, 0.02, 7) * truth.length
+    return corrupt(transfer_modal_data(truth, 6, x), percent, shape_percent=3, seed=seed,
+                   distribution="normal")
+
+
+def test_a_clean_clamped_pinned_beam_at_unstated_noise_is_none():
+    """Was "unexplained": the default 0.5% made a 1% noise look far off."""
+    b = Beam(length=0.8, **BRASS, left="clamped", right="pinned")
+    d = diagnose(b, _measure(b, 1.0))
+    assert d.effect == "none" and d.noise["source"] == "estimated"
+    # one level for frequencies and shapes (search.stats): the shapes' 3% rules it
+    assert d.noise["shape"] == pytest.approx(0.03, rel=0.5)
+
+
+def test_compression_of_0_3_pcr_is_an_axial_load():
+    """Was "unexplained": axial_load was bounded at -0.2 Pcr."""
+    b = Beam(length=0.9, **TITANIUM, left="pinned", right="pinned")
+    pcr = np.pi**2 * b.EI / b.length**2
+    d = diagnose(b, _measure(b.with_axial_load(-0.3 * pcr), 0.5), noise_freq=0.005,
+                 noise_shape=0.03)
+    assert d.effect == "axial_load"
+    assert d.parameters["axial load (N, tension +)"] == pytest.approx(-0.3 * pcr, rel=0.1)
+
+
+def test_a_crack_is_placed_from_the_localization():
+    """EI halved over 0.04 L at 0.55 L on a cantilever: was called a root spring."""
+    b = Beam(length=0.6, **STEEL, left="clamped", right="free")
+    truth = b.with_segment(0.55 * 0.6 - 0.012, 0.55 * 0.6 + 0.012, 0.5)
+    d = diagnose(b, _measure(truth, 0.5), noise_freq=0.005, noise_shape=0.03)
+    assert d.effect == "local_stiffness_loss"
+    assert d.location == pytest.approx(0.33, abs=0.1 * b.length)
+    lo, hi = d.location_interval
+    assert lo <= d.location <= hi
+
+
+def test_a_root_spring_and_a_tip_mass_are_found_together():
+    """Was "unexplained": the pair was fitted one effect after the other."""
+    b = Beam(length=0.6, **STEEL, left="clamped", right="free")
+    truth = (b.with_ends("pinned", "free").with_spring(0.0, rotational=20 * b.EI / b.length)
+             .with_mass(0.6, 0.3 * b.mass))
+    d = diagnose(b, _measure(truth, 0.5), noise_freq=0.005, noise_shape=0.03)
+    assert set(d.effect.split("+")) == {"support_flexibility", "added_mass"}
+    assert d.probabilities[max(d.probabilities, key=d.probabilities.get)] > 0.9
+
+
+def test_bolted_pinned_ends_are_a_rotational_restraint():
+    """Was axial_load with a 69% shrink: the library had no rotational restraint at a pinned
+    end."""
+    b = Beam(length=1.0, **STEEL, left="pinned", right="pinned")
+    k = 2 * b.EI / b.length
+    truth = b.with_spring(0.0, rotational=k).with_spring(1.0, rotational=k)
+    d = diagnose(b, _measure(truth, 0.5), noise_freq=0.005, noise_shape=0.03)
+    assert d.effect == "rotational_restraint"
+    assert d.parameters["stiffness (N m/rad)"] == pytest.approx(k, rel=0.3)
+
+
+def test_two_measured_frequencies_are_judged_by_the_evidence_alone():
+    """A hobby rig: an aluminium cantilever with a small tip mass, two frequencies read
+    off an FFT (0.25 Hz lines: a standard deviation of 0.25 / sqrt 12 Hz).  Was refused
+    with "needs at least three modes"; frequencies alone cannot tell a tip mass from a root
+    spring, and the report says so."""
+    b = Beam(length=0.3, width=0.02, height=0.002, youngs_modulus=69e9, density=2700.0)
+    f = transfer_frequencies(b.with_mass(0.3, 0.004), 2)
+    std = 0.25 / np.sqrt(12)
+    md = ModalData(np.round(f * 4) / 4, frequency_std=[std, std], source="hobby rig")
+    d = diagnose(b, md)
+    assert d.evidence_only and d.noise["source"] == "file"
+    named = {d.effect, *(e.split("@")[0] for e in d.equivalent)}
+    assert d.effect != "none" and {"added_mass", "support_flexibility"} & named
