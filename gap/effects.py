@@ -6,7 +6,8 @@ beam theory to use); values live in a box of physical bounds; fitting minimises 
 on training modes (scipy.optimize, bounded; stiffnesses and masses in log space).
 
 Families (the net's first level) and effects (its second): boundary
-(support_flexibility; rotational_restraint of a pinned end), mass (added_mass),
+(support_flexibility; rotational_restraint of a pinned end; translational_flexibility of a
+clamped end), mass (added_mass),
 stiffness (stiffness_scale, local_stiffness_loss, axial_load) and section theory
 (shear_deformation).
 """
@@ -73,6 +74,8 @@ class Effect:
         if self.name == "rotational_restraint":
             sides = ("left", "right") if self.where == "both" else (self.where,)
             return all(getattr(beam, s) == "pinned" for s in sides)
+        if self.name == "translational_flexibility":
+            return getattr(beam, self.where) == "clamped"
         return not self.where or _end_effect(beam, self.where) is not None
 
 
@@ -108,6 +111,18 @@ def _local_loss(beam, values):
     return beam.with_segment(a, b, stiffness_factor=factor)
 
 
+def _translation(side):
+    """A clamped end gaining translational flexibility (it keeps its slope: a sliding end on
+    a translational spring)."""
+    def apply(beam, values):
+        b = beam.with_ends("sliding" if side == "left" else beam.left,
+                           "sliding" if side == "right" else beam.right)
+        return b.with_spring(0.0 if side == "left" else beam.length, translational=values[0])
+
+    return Effect("translational_flexibility", "boundary", side, ("stiffness (N/m)",),
+                  lambda b: [(1e-1 * _tip(b), 1e5 * _tip(b))], (True,), apply)
+
+
 def _restraint(side):
     """A pinned end gaining rotational restraint (a bolted support): it stays pinned, with
     a rotational spring; ``side="both"``: both pinned ends, alike (one bolted detail used
@@ -129,6 +144,8 @@ EFFECTS = (
     _restraint("left"),
     _restraint("right"),
     _restraint("both"),
+    _translation("left"),
+    _translation("right"),
     Effect("added_mass", "mass", "", ("position (m)", "mass (kg)"),
            lambda b: [(0.0, b.length), (1e-3 * b.mass, 3.0 * b.mass)], (False, True),
            lambda b, v: b.with_mass(v[0], v[1]), located=True),

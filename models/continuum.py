@@ -5,6 +5,11 @@ The beam is a rectangle L x h meshed with biquadratic (Q2) quadrilaterals, thick
 plane-stress Lame parameters.  A clamped end fixes both displacements over its whole
 edge; free ends are free.  Flexural modes are picked from the 2-D spectrum as those whose
 mid-line deflection u_y dominates u_x; shapes are u_y on the mid-line at the sensors.
+
+Two defects are cut into the continuum itself (so the truth differs in form from every
+beam-theory candidate): a ``notch`` ``(x m, width m, depth m)`` -- the elements of the top
+layers over that width removed -- and a bonded ``block`` ``(x m, width m, mass kg)`` -- the
+top layer over that width made denser by the block's mass, spread over its volume.
 """
 
 from __future__ import annotations
@@ -17,9 +22,10 @@ from .modal import ModalData, normalize_shapes
 __all__ = ["plane_stress_modal_data"]
 
 
-def plane_stress_modal_data(beam, n_modes, positions, *, nx=120, ny=6,
-                            source="2-D plane stress (scikit-fem)"):
-    """Flexural modes of ``beam`` (clamped or free ends) from a 2-D continuum model."""
+def plane_stress_modal_data(beam, n_modes, positions, *, nx=120, ny=6, notch=None,
+                            block=None, source="2-D plane stress (scikit-fem)"):
+    """Flexural modes of ``beam`` (clamped or free ends) from a 2-D continuum model, with
+    an optional ``notch`` or bonded ``block`` (see the module text)."""
     from skfem import Basis, BilinearForm, ElementQuad2, ElementVector, MeshQuad, asm, condense
     from skfem.helpers import dot
     from skfem.models.elasticity import lame_parameters, linear_elasticity
@@ -32,14 +38,32 @@ def plane_stress_modal_data(beam, n_modes, positions, *, nx=120, ny=6,
         raise ValueError("the continuum model is of the plain beam only")
     L, h = beam.length, beam.height
     mesh = MeshQuad.init_tensor(np.linspace(0, L, nx + 1), np.linspace(-h / 2, h / 2, ny + 1))
+    if notch is not None:
+        x0, width, depth = notch
+        if not (0 < depth < h / 2 and width > 0):
+            raise ValueError(f"a notch must be 0 < depth < h/2 = {h / 2:g} m deep and of "
+                             f"positive width, got {notch!r}")
+        c = mesh.p[:, mesh.t].mean(axis=1)  # element centres
+        cut = np.flatnonzero((abs(c[0] - x0) < width / 2) & (c[1] > h / 2 - depth))
+        if cut.size == 0:
+            raise ValueError(f"the notch {notch!r} removes no element of a {nx} x {ny} mesh")
+        mesh = mesh.remove_elements(cut)
     basis = Basis(mesh, ElementVector(ElementQuad2()), intorder=4)
     lam, mu = lame_parameters(beam.youngs_modulus, beam.poisson_ratio)
     thickness = beam.width
     K = thickness * asm(linear_elasticity(2 * lam * mu / (lam + 2 * mu), mu), basis)
 
+    layer = h / ny
+    if block is not None:
+        bx, bw, bm = block
+        extra = bm / (bw * layer * thickness)  # kg/m^3 over the top layer's strip
+    else:
+        bx, bw, extra = 0.0, 0.0, 0.0
+
     @BilinearForm
     def mass(u, v, w):
-        return beam.density * thickness * dot(u, v)
+        rho = beam.density + extra * ((abs(w.x[0] - bx) < bw / 2) & (w.x[1] > h / 2 - layer))
+        return rho * thickness * dot(u, v)
 
     M = asm(mass, basis)
     fixed = []

@@ -28,14 +28,17 @@ Glossary (SI, f in Hz):
   fit (the Laplace approximation's curvature).
 
 The estimated noise is a *single* relative level for frequencies and shapes when neither
-is known (the paper's noise model corrupts both at one percentage).  Justification: with
-3-6 modes a frequency level of its own has 1-4 degrees of freedom and is off by more than
-a factor 1.5 in a third of the cases (chi-square with 3 dof: its 5% point is 0.12 x 3),
-whereas the pooled level has 15-35.  A user whose frequencies are more precise than the
-shapes states ``--noise-freq`` (or writes ``frequency_std``) and the shapes' level is then
-estimated alone.  It is estimated from the candidate with the smallest residual variance
-per degree of freedom (the best-fitting one); that candidate's own goodness of fit then
-cannot be tested (its chi2 equals its dof by construction), and the reports say so.
+is known (the paper's noise model corrupts both at one percentage), unless the best fit's
+residuals show the frequencies at least twice as precise (a one-sided variance-ratio F test
+at 1%): then each its own.
+Justification of the single level: with 3-6 modes a frequency level of its own has 1-4
+degrees of freedom and is off by more than a factor 1.5 in a third of the cases (chi-
+square with 3 dof: its 5% point is 0.12 x 3), whereas the pooled level has 15-35. A user
+whose frequencies are more precise than the shapes states ``--noise-freq`` (or writes
+``frequency_std``) and the shapes' level is then estimated alone. It is estimated from the
+candidate with the smallest residual variance per degree of freedom (the best-fitting
+one); that candidate's own goodness of fit then cannot be tested (its chi2 equals its dof
+by construction), and the reports say so.
 """
 
 from __future__ import annotations
@@ -380,6 +383,9 @@ def estimate_noise(fits, noise, measured):
                          f"or give frequency_std in the file")
     level = math.sqrt(best[0])
     if noise.pooled:
+        split = _split_levels(next(f for f in fits if f.name == best[2]), noise, measured)
+        if split is not None:
+            return Noise(split[0], split[1], "estimated", dof=float(best[1]), model=best[2])
         return Noise(level, None if measured.shapes is None else level, "estimated",
                      dof=float(best[1]), model=best[2])
     if noise.freq is None and noise.freq_hz is None:
@@ -387,6 +393,29 @@ def estimate_noise(fits, noise, measured):
                        model=best[2], shape_source=noise.sources["shape"])
     return replace(noise, shape=level, shape_source="estimated", dof=float(best[1]),
                    model=best[2])
+
+
+def _split_levels(f, noise, measured, significance=0.01, ratio=2.0):
+    """Separate frequency and shape levels when the residuals of ``f`` show frequencies
+    at least ``ratio`` times more precise than the shapes, significantly (the one-sided
+    variance-ratio F test at ``significance``): a modal test's frequencies are often ten
+    times more precise than its shapes, and a pooled level then hides a frequency misfit
+    in the shapes' noise.  None when one level will do."""
+    if f.e_s is None:
+        return None
+    lev_f, lev_s = _leverage(f, noise, measured)
+    dof_f = f.e_f.size - lev_f
+    dof_s = f.e_s.size - f.scales - lev_s
+    if dof_f < 1 or dof_s < 1:
+        return None
+    var_f = float(f.e_f @ f.e_f) / dof_f
+    var_s = float(f.e_s.ravel() @ f.e_s.ravel()) / dof_s
+    if var_f <= 0 or var_s <= 0:
+        return None
+    F = var_s / var_f
+    if F < ratio**2 or _st.f.sf(F, dof_s, dof_f) >= significance:
+        return None
+    return math.sqrt(var_f), math.sqrt(var_s)
 
 
 def _leverage(f, noise, measured):

@@ -14,7 +14,7 @@ from models.measured.io import read_modal, write_modal
 from models.modal import corrupt
 from models.space import PAPER_BEAM, SENSOR_FRACTIONS
 from models.transfer import transfer_modal_data
-from search.stats import residuals
+from search.stats import MODEL_PRECISION, residuals
 from tvsid.errors import JournalError, UsageError
 from tvsid.tracker import Journal, Tracker, read_journal, track_files
 
@@ -200,7 +200,8 @@ def test_a_kept_epoch_is_judged_on_its_own_estimate(stream, tmp_path):
         # J is the chi-square of the model at the recorded mass, in the recorded noise
         e_f, e_s = residuals(ms[1], probe.send("respond_at", ms[1].positions, ms[1].n_modes))
         noise = rec["noise"]
-        chi2 = np.sum((e_f / noise["freq"]) ** 2) + np.sum((e_s / noise["shape"]) ** 2)
+        sf = np.hypot(noise["freq"], MODEL_PRECISION)  # the models' own precision beside it
+        chi2 = np.sum((e_f / sf) ** 2) + np.sum((e_s / noise["shape"]) ** 2)
         assert chi2 == pytest.approx(rec["J"], rel=1e-9) and rec["J"] == rec["chi2"]
         assert rec["added_mass"]["mass"] == pytest.approx(0.16, rel=0.25)
 
