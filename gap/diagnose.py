@@ -238,12 +238,19 @@ def fit_pairs(nominal, problem, singles, candidates, *, firsts=3, seeds=()):
     out, seen = [], set()
     for first in sorted(singles, key=Scored.rank)[:firsts]:
         for e in candidates:
-            if e.label == first.fit.effect.label or not e.applicable(first.fit.beam) or (
-                    e.theory != "euler" and first.fit.effect.theory != "euler"):
+            # the same end's flexibility twice is a second spring there (a clamped end
+            # made pinned on a rotational spring, then free on a translational one)
+            again = (e.label == first.fit.effect.label and e.name == "support_flexibility"
+                     and getattr(first.fit.beam, e.where) != getattr(nominal, e.where))
+            if (e.label == first.fit.effect.label and not again) or not e.applicable(
+                    first.fit.beam) or (e.theory != "euler"
+                                        and first.fit.effect.theory != "euler"):
                 continue
-            if frozenset([first.fit.effect.label, e.label]) in seen:
+            key = (first.fit.effect.label, e.label) if again else frozenset(
+                [first.fit.effect.label, e.label])
+            if key in seen:
                 continue  # the same pair the other way round: one joint fit
-            seen.add(frozenset([first.fit.effect.label, e.label]))
+            seen.add(key)
             second = fit_effect(e, first.fit.beam, train_gap, n_modes=problem.n_model,
                                 positions=problem.measured.positions,
                                 n_elements=problem.n_elements)
@@ -296,7 +303,11 @@ def _joint(nominal, problem, pair, seeds):
     first_beam = pair.first.effect.apply(nominal, values[:k])
     first = FitResult(pair.first.effect, values[:k], pair.first.train, first_beam)
     beam = pair.fit.effect.apply(first_beam, values[k:])
-    md = problem.response(beam, pair.theory)
+    try:
+        md = problem.response(beam, pair.theory)
+    except (ValueError, RuntimeError, np.linalg.LinAlgError):  # past buckling: unusable
+        return Scored(FitResult(pair.fit.effect, values[k:], math.inf, beam), math.inf,
+                      pair.name, first)
     second = FitResult(pair.fit.effect, values[k:], problem.gap(md, problem.train), beam)
     return Scored(second, problem.gap(md, problem.held), pair.name, first)
 

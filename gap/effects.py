@@ -7,7 +7,7 @@ on training modes (scipy.optimize, bounded; stiffnesses and masses in log space)
 
 Families (the net's first level) and effects (its second): boundary
 (support_flexibility; rotational_restraint of a pinned end; translational_flexibility of a
-clamped end), mass (added_mass),
+clamped end), mass (added_mass; rotary_mass, with its rotary inertia),
 stiffness (stiffness_scale, local_stiffness_loss, axial_load) and section theory
 (shear_deformation).
 """
@@ -149,6 +149,13 @@ EFFECTS = (
     Effect("added_mass", "mass", "", ("position (m)", "mass (kg)"),
            lambda b: [(0.0, b.length), (1e-3 * b.mass, 3.0 * b.mass)], (False, True),
            lambda b, v: b.with_mass(v[0], v[1]), located=True),
+    # a mass of some size: its rotary inertia m r^2 with the radius of gyration r fitted
+    Effect("rotary_mass", "mass", "", ("position (m)", "mass (kg)", "radius of gyration (m)"),
+           lambda b: [(0.0, b.length), (1e-3 * b.mass, 3.0 * b.mass), (1e-3 * b.length,
+                                                                       0.1 * b.length)],
+           (False, True, True),
+           lambda b, v: b.with_mass(v[0], v[1], rotary_inertia=v[1] * v[2] ** 2),
+           located=True),
     Effect("stiffness_scale", "stiffness", "", ("factor on EI",),
            lambda b: [(0.5, 2.0)], (False,),
            lambda b, v: b.with_segment(0.0, b.length, stiffness_factor=v[0])),
@@ -232,10 +239,11 @@ UNREACHABLE = 1e100
 def fit_effect(effect, beam, gap, *, n_modes, positions, n_elements=30, scan=13):
     """Fit ``effect`` on ``beam`` to minimise ``gap(ModalData)`` within its bounds.
 
-    One-parameter effects: a scan of ``scan`` points then Brent's method.  Two
+    One-parameter effects: a scan of ``scan`` points then Brent's method.  Two or more
     parameters: a scan of the first (a position, usually) with the second optimised at
-    each, then a bounded Nelder-Mead polish.  A response that cannot be computed (a
-    compression past buckling) counts as infinitely far.
+    each (the others at their lower bounds), then a bounded Nelder-Mead polish of all.
+    A response that cannot be computed (a compression past buckling) counts as infinitely
+    far.
     """
     if not effect.applicable(beam):
         raise ValueError(f"{effect.label} does not apply to a {beam.left}-{beam.right} beam")
@@ -269,10 +277,11 @@ def fit_effect(effect, beam, gap, *, n_modes, positions, n_elements=30, scan=13)
         values, best = _from_unit(effect, bounds, u), min(res.fun, vals[i])
     else:
         candidates = []
+        rest = [0.0] * (k - 2)  # further parameters start at their lower bounds
         for g in np.linspace(0.02, 0.98, scan):
-            res = minimize_scalar(lambda u, g=g: J([g, u]), bounds=(0.0, 1.0),
+            res = minimize_scalar(lambda u, g=g: J([g, u, *rest]), bounds=(0.0, 1.0),
                                   method="bounded", options={"xatol": 1e-3})
-            candidates.append((res.fun, [g, res.x]))
+            candidates.append((res.fun, [g, res.x, *rest]))
         candidates.sort(key=lambda c: c[0])
         polished = []
         for _, u0 in candidates[:2]:  # the best two scan points (symmetry gives twins)

@@ -27,6 +27,10 @@ would accept (``expected``: the effect, the physically equivalent effect, ``none
 Materials: aluminium, brass, titanium, steel; 5-6 modes at 9-11 sensors (ends and
 jittered interior points); normal noise of 0.3-1% on frequencies and 2-5% on shapes,
 stated as it is in one case of two and unstated (estimated) in the other.
+
+A case is right when the answer -- or, when the answer is an effect, a candidate the data
+cannot tell from it -- is the expected effect or an accepted equivalent, a located effect
+within 0.1 L; ``none`` is right too when the noise hides the effect (:func:`hidden`).
 """
 
 from __future__ import annotations
@@ -50,7 +54,7 @@ MATERIALS = {"aluminium": (69e9, 2700.0), "brass": (100e9, 8500.0),
              "titanium": (114e9, 4430.0), "steel": (205e9, 7850.0)}
 FAMILIES = ("crack", "notch", "block", "rotary mass", "pad", "bolted", "axial", "density",
             "pair", "taper", "control")
-LOCATED = {"local_stiffness_loss", "added_mass"}
+LOCATED = {"local_stiffness_loss", "added_mass", "rotary_mass"}
 
 
 @dataclass(frozen=True)
@@ -106,7 +110,9 @@ def cases(n=44, seed=0):
             location = x
             label = f"{mat} notch h/3 deep at {x / nom.length:.2f} L (2-D)"
             expected = "local_stiffness_loss"
-            also = ("local_stiffness_loss+shear_deformation",)  # a continuum shears
+            # a continuum shears, and its stiffness is not beam theory's
+            also = ("local_stiffness_loss+shear_deformation",
+                    "local_stiffness_loss+stiffness_scale")
             differs = "a notch in a 2-D continuum (stress concentration, shear)"
         elif family == "block":
             mat, nom = _beam(rng, "clamped", "free", slender=False)
@@ -116,7 +122,8 @@ def cases(n=44, seed=0):
             location = x
             label = f"{mat} block of {m / nom.mass:.2f} m at {x / nom.length:.2f} L (2-D)"
             expected = "added_mass"
-            also = ("added_mass+shear_deformation",)
+            also = ("added_mass+shear_deformation", "added_mass+stiffness_scale", "rotary_mass",
+                    "rotary_mass+shear_deformation", "rotary_mass+stiffness_scale")
             differs = "mass spread over a footprint of 5% of L in a 2-D continuum"
         elif family == "rotary mass":
             ends = [("clamped", "free"), ("pinned", "pinned")][i % 2]
@@ -127,6 +134,7 @@ def cases(n=44, seed=0):
             truth, location = nom.with_mass(x, m, rotary_inertia=m * r * r), x
             label, expected = f"{mat} mass {m / nom.mass:.2f} m, radius {100 * r:.0f} cm, at " \
                 f"{x / nom.length:.2f} L", "added_mass"
+            also = ("rotary_mass",)
             differs = "a mass with rotary inertia; the candidate's is a point"
         elif family == "pad":
             mat, nom = _beam(rng, "clamped", "free")
@@ -172,6 +180,7 @@ def cases(n=44, seed=0):
                      .with_mass(nom.length, m))
             label, expected = f"{mat} root spring and tip mass {m / nom.mass:.2f} m", \
                 "support_flexibility+added_mass"
+            also = ("support_flexibility+rotary_mass",)
             differs = "two effects at once"
         elif family == "taper":
             ends = [("clamped", "free"), ("pinned", "pinned")][i % 2]
@@ -193,17 +202,35 @@ def cases(n=44, seed=0):
     return out
 
 
-def measure(case):
+def measure(case, *, exact=False):
+    """The case's noisy measurement (``exact=True``: the noise-free one too)."""
     rng = np.random.default_rng(case.seed)
     u = np.linspace(0.0, 1.0, case.n_sensors)
     u[1:-1] += rng.uniform(-0.02, 0.02, case.n_sensors - 2)
     x = u * case.nominal.length
     if case.continuum is not None:
-        exact = plane_stress_modal_data(case.nominal, case.n_modes, x, **case.continuum)
+        truth_md = plane_stress_modal_data(case.nominal, case.n_modes, x, **case.continuum)
     else:
-        exact = transfer_modal_data(case.truth, case.n_modes, x)
-    return corrupt(exact, 100 * case.noise_freq, shape_percent=100 * case.noise_shape,
-                   seed=case.seed, distribution="normal")
+        truth_md = transfer_modal_data(case.truth, case.n_modes, x)
+    noisy = corrupt(truth_md, 100 * case.noise_freq, shape_percent=100 * case.noise_shape,
+                    seed=case.seed, distribution="normal")
+    return (truth_md, noisy) if exact else noisy
+
+
+def hidden(case, exact):
+    """Whether the noise hides the effect: the nominal's chi-square on the noise-free
+    truth, in the true noise, below the margin between the test's critical value and its
+    dof (the data could not show the effect; ``none`` is then an answer too)."""
+    from scipy import stats as st
+
+    from search.stats import Noise, fit
+
+    from .effects import response_of
+
+    md = response_of(case.nominal, case.n_modes + 2, exact.positions, n_elements=30)
+    noise = Noise(case.noise_freq, case.noise_shape, "stated")
+    f = fit("none", lambda v: md, exact, noise)
+    return f.chi2(noise, exact) < st.chi2.isf(0.01, f.dof) - f.dof
 
 
 def _names(effect):
@@ -211,7 +238,7 @@ def _names(effect):
 
 
 def run_case(case, executor=None):
-    measured = measure(case)
+    exact, measured = measure(case, exact=True)
     noise = ({"noise_freq": case.noise_freq, "noise_shape": case.noise_shape}
              if case.stated else {})
     d = diagnose(case.nominal, measured, executor=executor, **noise)
@@ -221,6 +248,8 @@ def run_case(case, executor=None):
     if d.effect not in ("none", "unexplained"):
         named += ["+".join(p.split("@")[0] for p in e.split("+")) for e in d.equivalent]
     accepted = {_names(case.expected), *(_names(a) for a in case.also)}
+    if case.expected != "none" and hidden(case, exact):
+        accepted.add(_names("none"))
     right = any(_names(n) in accepted for n in named)
     loc_err = None
     if right and case.location is not None and d.effect in LOCATED and d.location is not None:

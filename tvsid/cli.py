@@ -150,6 +150,22 @@ def _gap_bench(args):
     from .distributed import executor
     from .gapreport import format_bench
 
+    if args.suite == "independent":
+        from gap.independent import format_independent, run_independent
+
+        n = args.cases or 44
+        bar = tqdm(total=n, desc="tvsid gap-bench", unit="case", file=sys.stderr,
+                   disable=None)
+        with executor(args.scheduler, args.workers) as ex:
+            if ex is None:
+                with ThreadPoolExecutor(2) as pool:
+                    result = run_independent(n, args.seed, executor=pool,
+                                             progress=lambda r: bar.update(1))
+            else:
+                result = run_independent(n, args.seed, executor=ex,
+                                         progress=lambda r: bar.update(1))
+        bar.close()
+        return result, format_independent
     total = min(args.cases or len(cases()), len(cases()))
     bar = tqdm(total=total, desc="tvsid gap-bench", unit="case", file=sys.stderr,
                disable=None)
@@ -426,8 +442,13 @@ def _gap_args(parser):
 
 
 def _gap_bench_args(parser):
+    parser.add_argument("--suite", default="independent", choices=["independent", "library"],
+                        help="independent: truths of another form than every candidate, "
+                             "parameters drawn, noise stated and estimated (default); "
+                             "library: the effects at set strengths and places")
     parser.add_argument("--cases", type=_count, default=None,
-                        help="a seeded subset of this many cases (default: all)")
+                        help="how many cases (independent: default 44; library: a seeded "
+                             "subset, default all)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the noise and the subset")
 
 

@@ -242,9 +242,14 @@ def identify(measured, space="beam", *, strategy="best-first", threshold=DEFAULT
     if measured.shapes is None or measured.positions is None:
         return Identification.of(model, None, beam, None)
     gap = None
-    if diagnose_gap and not model.exact and measured.n_modes >= 3:
+    # the noise read off the answer's own residual: its fit was no test, and the gap
+    # diagnosis (which estimates the noise from the best of its candidates) is the test
+    untested = model.judgement is not None and not model.judgement.testable
+    if diagnose_gap and (not model.exact or untested) and measured.n_modes >= 3:
+        if untested:
+            noise_freq = noise_shape = None
         gap = diagnose(beam, measured, noise_freq=noise_freq, noise_shape=noise_shape,
-                       executor=executor)
+                       alpha=alpha, executor=executor)
         if gap.beam is not None:
             beam = gap.beam
     estimate = parameter_only(measured, beam, truth=truth, identifier=identifier)

@@ -86,3 +86,18 @@ def test_two_measured_frequencies_are_judged_by_the_evidence_alone():
     assert d.evidence_only and d.noise["source"] == "file"
     named = {d.effect, *(e.split("@")[0] for e in d.equivalent)}
     assert d.effect != "none" and {"added_mass", "support_flexibility"} & named
+
+
+def test_the_independent_suite_covers_every_family_off_the_candidates_forms():
+    from gap.independent import FAMILIES, cases, hidden, measure
+
+    suite = cases(22, seed=4)
+    assert {c.family for c in suite} == set(FAMILIES)
+    assert sum(c.stated for c in suite) == 11  # noise stated in half, estimated in half
+    for c in suite:
+        assert c.differs and (c.truth is not None) != (c.continuum is not None)
+        if c.family == "control":
+            exact, _ = measure(c, exact=True)
+            assert hidden(c, exact)  # nothing to show
+    crack = next(c for c in suite if c.family == "crack")
+    assert crack.truth.segments[0].end - crack.truth.segments[0].start < 0.02 * crack.nominal.length

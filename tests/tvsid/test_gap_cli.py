@@ -84,7 +84,12 @@ def test_gap_too_few_modes_and_positions_outside(files, tmp_path):
 
 @pytest.mark.slow
 def test_gap_bench_small(tmp_path):
-    r = run("gap-bench", "--cases", "3", "--seed", "1", "--json")
+    r = run("gap-bench", "--suite", "library", "--cases", "3", "--seed", "1", "--json")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert out["cases"] == 3 and "confusion" in out and len(out["records"]) == 3
+    r = run("gap-bench", "--cases", "2", "--seed", "1", "--json")  # independent physics
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["cases"] == 2 and len(out["rows"]) == 2 and {"reliability", "confusion",
+                                                             "right"} <= set(out)
