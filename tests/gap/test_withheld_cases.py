@@ -59,7 +59,10 @@ def test_a_root_spring_and_a_tip_mass_are_found_together():
              .with_mass(0.6, 0.3 * b.mass))
     d = diagnose(b, _measure(truth, 0.5), noise_freq=0.005, noise_shape=0.03)
     assert set(d.effect.split("+")) == {"support_flexibility", "added_mass"}
-    assert d.probabilities[max(d.probabilities, key=d.probabilities.get)] > 0.9
+    # the pair the most probable candidate (a rotary mass beside it shares the rest)
+    best = max(d.probabilities, key=d.probabilities.get)
+    assert set(best.replace("@left", "").split("+")) == {"support_flexibility", "added_mass"}
+    assert d.probabilities[best] > 0.5
 
 
 def test_bolted_pinned_ends_are_a_rotational_restraint():

@@ -81,9 +81,12 @@ def test_identify_and_gap_take_the_frf_file_itself(frf_file, tmp_path, capsys):
     # the FRFs are a Timoshenko beam's with a tip mass: at the stabilization spread's
     # precision the mass alone does not pass; the mass at the tip with a softening (shear,
     # or a root flexibility that mimics it) does
-    assert "added_mass" in d["effect"].split("+") and d["noise"]["sources"]["freq"] == "file"
-    assert d["location"] == pytest.approx(L, abs=0.02 * L) or d["parameters"][
-        "added_mass: position (m)"] == pytest.approx(L, abs=0.02 * L)
+    # (or a mass with rotary inertia, which softens the higher modes as shear does)
+    assert {"added_mass", "rotary_mass"} & set(d["effect"].split("+"))
+    assert d["noise"]["sources"]["freq"] == "file"
+    where = d["location"] if d["location"] is not None else next(
+        v for k, v in d["parameters"].items() if k.endswith("position (m)"))
+    assert where == pytest.approx(L, abs=0.02 * L)
 
 
 def test_modes_text_and_bad_input(frf_file, tmp_path, capsys):
