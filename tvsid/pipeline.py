@@ -242,12 +242,11 @@ def identify(measured, space="beam", *, strategy="best-first", threshold=DEFAULT
     if measured.shapes is None or measured.positions is None:
         return Identification.of(model, None, beam, None)
     gap = None
-    # the noise read off the answer's own residual: its fit was no test, and the gap
-    # diagnosis (which estimates the noise from the best of its candidates) is the test
-    untested = model.judgement is not None and not model.judgement.testable
-    if diagnose_gap and (not model.exact or untested) and measured.n_modes >= 3:
-        if untested:
-            noise_freq = noise_shape = None
+    # the noise read off the answer's own residual leaves its fit untested; the gap
+    # diagnosis (which estimates the noise from the best of its candidates) would test it
+    # (left for the gap issue: it runs the whole library's fits, seconds per
+    # identification, on every estimated-noise identification)
+    if diagnose_gap and not model.exact and measured.n_modes >= 3:
         gap = diagnose(beam, measured, noise_freq=noise_freq, noise_shape=noise_shape,
                        alpha=alpha, executor=executor)
         if gap.beam is not None:

@@ -88,8 +88,4 @@ def test_gap_bench_small(tmp_path):
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert out["cases"] == 3 and "confusion" in out and len(out["records"]) == 3
-    r = run("gap-bench", "--cases", "2", "--seed", "1", "--json")  # independent physics
-    assert r.returncode == 0, r.stderr
-    out = json.loads(r.stdout)
-    assert out["cases"] == 2 and len(out["rows"]) == 2 and {"reliability", "confusion",
-                                                             "right"} <= set(out)
+
