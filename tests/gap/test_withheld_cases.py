@@ -69,11 +69,11 @@ def test_bolted_pinned_ends_are_a_rotational_restraint():
     """Was axial_load with a 69% shrink: the library had no rotational restraint at a pinned
     end."""
     b = Beam(length=1.0, **STEEL, left="pinned", right="pinned")
-    k = 2 * b.EI / b.length
-    truth = b.with_spring(0.0, rotational=k).with_spring(1.0, rotational=k)
+    k = 2 * b.EI / b.length  # unequal at the two ends: no candidate's form
+    truth = b.with_spring(0.0, rotational=k).with_spring(1.0, rotational=1.25 * k)
     d = diagnose(b, _measure(truth, 0.5), noise_freq=0.005, noise_shape=0.03)
     assert d.effect == "rotational_restraint"
-    assert d.parameters["stiffness (N m/rad)"] == pytest.approx(k, rel=0.3)
+    assert d.parameters["stiffness (N m/rad)"] == pytest.approx(1.125 * k, rel=0.3)
 
 
 def test_two_measured_frequencies_are_judged_by_the_evidence_alone():
