@@ -243,6 +243,13 @@ class Fit:
                 out[name] = None
         return out
 
+    def p_value(self, noise, measured):
+        """P(chi2_dof >= chi2): 1 with no degree of freedom left (the data cannot reject a
+        candidate that fits them all)."""
+        if self.dof <= 0:
+            return 1.0
+        return float(_st.chi2.sf(self.chi2(noise, measured), self.dof))
+
     def bic(self, noise, measured):
         """Schwarz's criterion ``chi2 + k ln n`` with the noise known (or estimated); the
         penalty per parameter is at least AIC's 2, so that a candidate with as many
@@ -475,8 +482,7 @@ def judge(fits, measured, noise, *, alpha=ALPHA, prefer=None):
     full = estimate_noise(fits.values(), noise, measured)
     chi2 = {n: f.chi2(full, measured) for n, f in fits.items()}
     dof = {n: f.dof for n, f in fits.items()}
-    # no degree of freedom left: the data cannot reject the candidate (it fits them all)
-    p = {n: float(_st.chi2.sf(chi2[n], dof[n])) if dof[n] > 0 else 1.0 for n in fits}
+    p = {n: f.p_value(full, measured) for n, f in fits.items()}
     bic = {n: f.bic(full, measured) for n, f in fits.items()}
     low = min(bic.values())
     weights = {n: math.exp(-0.5 * (b - low)) for n, b in bic.items()}

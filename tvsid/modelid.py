@@ -9,7 +9,6 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
-from scipy import stats as _st
 
 from frames import KnowledgeBase, KnowledgeBaseError, SlotMissing
 from models.modal import ModalDataError
@@ -414,8 +413,7 @@ def _identify_statistically(measured, kb, net, strategy, alpha, noise, executor)
         # expanded first, so its children, which contain it, are weighed against it); a
         # leaf that fails is passed over
         def goal(key, value):
-            f = J.fit(net.frame(key))
-            return f.dof <= 0 or _st.chi2.sf(f.chi2(noise, measured), f.dof) >= alpha
+            return J.fit(net.frame(key)).p_value(noise, measured) >= alpha
 
         result = STRATEGIES[strategy](net, J, executor=executor,
                                       **({} if strategy == "exhaustive" else {"goal": goal}))
