@@ -14,8 +14,10 @@ End conditions: ``clamped`` (w = theta = 0), ``pinned`` (w = 0), ``sliding`` (th
 
 from __future__ import annotations
 
+import functools
 import math
 import numbers
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -368,6 +370,44 @@ def _mesh(beam, n_elements):
     return nodes
 
 
+
+@functools.lru_cache(maxsize=256)
+def _elements(beam, nodes_bytes, theory, lumped):
+    """The element part of ``assemble`` (K and M over all DOFs before attachments and
+    supports, and the element blocks), cached: a fit that moves a mass or stiffens a spring
+    reassembles only those (an eigen-sensitivity's matrix difference costs 0.1 ms, not 0.5).
+    ``beam`` carries no attachments and free ends: the key is what the elements depend
+    on."""
+    nodes = np.frombuffer(nodes_bytes)
+    n = 2 * len(nodes)
+    K, M = np.zeros((n, n)), np.zeros((n, n))
+    lengths = np.diff(nodes)
+    mids = 0.5 * (nodes[:-1] + nodes[1:])
+    sf, mf = np.ones(lengths.size), np.ones(lengths.size)
+    for s in beam.segments:
+        inside = (mids >= s.start) & (mids <= s.end)
+        sf[inside] *= s.stiffness_factor
+        mf[inside] *= s.mass_factor
+    # element matrices by (length, factors): a uniform mesh needs one or two
+    keys = np.round(np.column_stack([lengths / beam.length, sf, mf]), 12)
+    unique, which = np.unique(keys, axis=0, return_inverse=True)
+    which = which.ravel()
+    ke, me = np.empty((len(unique), 4, 4)), np.empty((len(unique), 4, 4))
+    for u, (h_rel, s_u, m_u) in enumerate(unique):
+        k, mm, kg = _element_matrices(h_rel * beam.length, beam.EI * s_u,
+                                      beam.mass_per_length * m_u, theory, beam, lumped)
+        ke[u], me[u] = k + beam.axial_load * kg, mm
+    dofs = 2 * np.arange(lengths.size)[:, None] + np.arange(4)  # (elements, 4)
+    rows = np.repeat(dofs, 4, axis=1).ravel()
+    cols = np.tile(dofs, 4).ravel()
+    flat = rows * n + cols  # scatter-add of the element blocks in one pass each
+    K += np.bincount(flat, ke[which].ravel(), minlength=n * n).reshape(n, n)
+    M += np.bincount(flat, me[which].ravel(), minlength=n * n).reshape(n, n)
+    for a in (K, M, ke, me, which):
+        a.flags.writeable = False
+    return K, M, ke, me, which
+
+
 def assemble(beam, n_elements=40, *, theory="euler", lumped=False, nodes=None):
     """Finite-element matrices of ``beam`` with at least ``n_elements`` elements.
 
@@ -413,30 +453,10 @@ def assemble(beam, n_elements=40, *, theory="euler", lumped=False, nodes=None):
                    if min(np.min(abs(nodes - sg.start)), np.min(abs(nodes - sg.end))) > tol]
         if missing:
             raise ValueError(f"segments must start and end at nodes: {missing}")
-    n = 2 * len(nodes)
-    K, M = np.zeros((n, n)), np.zeros((n, n))
-    lengths = np.diff(nodes)
-    mids = 0.5 * (nodes[:-1] + nodes[1:])
-    sf, mf = np.ones(lengths.size), np.ones(lengths.size)
-    for s in beam.segments:
-        inside = (mids >= s.start) & (mids <= s.end)
-        sf[inside] *= s.stiffness_factor
-        mf[inside] *= s.mass_factor
-    # element matrices by (length, factors): a uniform mesh needs one or two
-    keys = np.round(np.column_stack([lengths / beam.length, sf, mf]), 12)
-    unique, which = np.unique(keys, axis=0, return_inverse=True)
-    which = which.ravel()
-    ke, me = np.empty((len(unique), 4, 4)), np.empty((len(unique), 4, 4))
-    for u, (h_rel, s_u, m_u) in enumerate(unique):
-        k, mm, kg = _element_matrices(h_rel * beam.length, beam.EI * s_u,
-                                      beam.mass_per_length * m_u, theory, beam, lumped)
-        ke[u], me[u] = k + beam.axial_load * kg, mm
-    dofs = 2 * np.arange(lengths.size)[:, None] + np.arange(4)  # (elements, 4)
-    rows = np.repeat(dofs, 4, axis=1).ravel()
-    cols = np.tile(dofs, 4).ravel()
-    flat = rows * n + cols  # scatter-add of the element blocks in one pass each
-    K += np.bincount(flat, ke[which].ravel(), minlength=n * n).reshape(n, n)
-    M += np.bincount(flat, me[which].ravel(), minlength=n * n).reshape(n, n)
+    K, M, ke, me, which = _elements(replace(beam, attachments=(), left="free", right="free"),
+                                    nodes.tobytes(), theory, lumped)
+    K, M = K.copy(), M.copy()
+    n, lengths = 2 * len(nodes), np.diff(nodes)
     rows_of_attachments = []
     for a in beam.attachments:
         # at a node: on its DOFs; inside an element (explicit nodes only): through the
@@ -445,23 +465,45 @@ def assemble(beam, n_elements=40, *, theory="euler", lumped=False, nodes=None):
         K += a.translational * np.outer(n_w, n_w) + a.rotational * np.outer(n_t, n_t)
         M += a.mass * np.outer(n_w, n_w) + a.rotary_inertia * np.outer(n_t, n_t)
         rows_of_attachments.append((a, n_w, n_t))
-    fixed = set()
+    fixed = []
     for side, i in (("left", 0), ("right", len(nodes) - 1)):
         kind = getattr(beam, side)
         if kind in ("clamped", "pinned"):
-            fixed.add(2 * i)
+            fixed.append(2 * i)
         if kind in ("clamped", "sliding"):
-            fixed.add(2 * i + 1)
-    free = np.setdiff1d(np.arange(n), sorted(fixed))
+            fixed.append(2 * i + 1)
+    keep = np.ones(n, bool)
+    keep[fixed] = False
+    free = np.flatnonzero(keep)
     # the pieces, for parametrised identification: per element (DOFs among the free ones,
     # stiffness and mass blocks with the element's own factors) and per attachment (the
     # rows giving w and theta at its position)
-    where = {d: i for i, d in enumerate(free)}
-    elements = [([where.get(d) for d in range(2 * e, 2 * e + 4)], ke[which[e]], me[which[e]])
-                for e in range(lengths.size)]
+    elements = _pieces(ke, me, which, tuple(free), lengths.size)
     attachments = [(a, n_w[free], n_t[free]) for a, n_w, n_t in rows_of_attachments]
     return FEModel(beam, nodes, M[np.ix_(free, free)], K[np.ix_(free, free)], free, theory,
                    lumped, {"elements": elements, "attachments": attachments})
+
+
+class _pieces(Sequence):  # noqa: N801 - reads as the function it stands in for
+    """The per-element pieces of an assembly, built when first read (a fit's thousand
+    assemblies never read them)."""
+
+    def __init__(self, ke, me, which, free, n_elements):
+        self._args, self._list = (ke, me, which, free, n_elements), None
+
+    def _build(self):
+        if self._list is None:
+            ke, me, which, free, n_elements = self._args
+            where = {d: i for i, d in enumerate(free)}
+            self._list = [([where.get(d) for d in range(2 * e, 2 * e + 4)], ke[which[e]],
+                           me[which[e]]) for e in range(n_elements)]
+        return self._list
+
+    def __getitem__(self, i):
+        return self._build()[i]
+
+    def __len__(self):
+        return self._args[4]
 
 
 def fe_modal_data(fe, n_modes, positions, *, source=None):

@@ -258,7 +258,7 @@ class Fit:
 
 
 def fit(name, evaluate, measured, noise, parameters=(), seeds=(), *, max_nfev=40,
-        modes=None, grid=True, starts=2):
+        modes=None, grid=True, starts=2, jacobian=True, sensitivity=None):
     """Fit a candidate: ``evaluate(values) -> ModalData`` (values a tuple in the order of
     ``parameters``, each ``(name, low, high)`` or ``(name, low, high, "log")``), seeded at
     ``seeds`` (tuples) and a three-point grid per parameter, its residuals weighted by
@@ -267,7 +267,11 @@ def fit(name, evaluate, measured, noise, parameters=(), seeds=(), *, max_nfev=40
     worse than its best seed, so a child whose parameters reach its parent (a mass of zero)
     never fits worse than the parent.  ``modes`` (indices) restricts the residuals fitted
     to those modes (the gap diagnosis's training modes); the Fit holds every mode's.
-    ``grid=False`` starts from the seeds alone."""
+    ``grid=False`` starts from the seeds alone; ``jacobian=False`` leaves the Fit's
+    Jacobian (its standard errors) empty, for a fit that is only scored.  ``sensitivity``
+    (values -> ``(ModalData, dF, dS)``, :func:`models.sensitivity.modal_sensitivities`,
+    or None where no response exists) gives the residuals' Jacobian analytically: one
+    model call per least-squares iteration instead of ``1 + k``."""
     calls = [0]
     sf, ss = noise.sigmas(measured)
     w_s = None if ss is None else np.broadcast_to(1.0 / ss, measured.shapes.shape).ravel()
@@ -279,9 +283,20 @@ def fit(name, evaluate, measured, noise, parameters=(), seeds=(), *, max_nfev=40
         keep = rows if ss is None else np.concatenate(
             [rows, np.broadcast_to(rows, measured.shapes.shape).ravel()])
 
+    sens = {}
+
     def rel(values):
         calls[0] += 1
-        e_f, e_s = residuals(measured, evaluate(tuple(values)))
+        if sensitivity is None:
+            return residuals(measured, evaluate(tuple(values)))
+        out = sensitivity(tuple(values))
+        key = tuple(np.round(np.asarray(values, dtype=float), 15))
+        if out is None:
+            sens[key] = None
+            return residuals(measured, None)
+        model, derivatives = out
+        e_f, e_s = residuals(measured, model)
+        sens[key] = (model, derivatives)
         return e_f, e_s
 
     def vector(e_f, e_s):
@@ -316,6 +331,39 @@ def fit(name, evaluate, measured, noise, parameters=(), seeds=(), *, max_nfev=40
             cache[key] = vector(*rel(to_theta(np.asarray(key))))
         return cache[key]
 
+    def d_theta(theta):
+        """The relative residuals' Jacobian in the parameters' units at ``theta`` (from
+        the sensitivities of the call there), or None."""
+        key = tuple(np.round(np.asarray(theta, dtype=float), 15))
+        if key not in sens:
+            rel(theta)
+        got = sens[key]
+        if got is None:
+            return None
+        if len(got) == 2 and callable(got[1]):  # the derivatives, computed when asked
+            try:
+                got = sens[key] = _residual_derivatives(measured, got[0], *got[1]())[2:]
+            except (ValueError, np.linalg.LinAlgError):  # no response beside this point
+                sens[key] = None
+                return None
+        de_f, de_s = got
+        return de_f if de_s is None else np.concatenate([de_f, de_s.reshape(-1, theta.size)])
+
+    def jac_u(u):
+        """The Jacobian of ``r_of`` in the unit box (the chain rule through to_theta)."""
+        u = np.asarray(np.round(u, 12))
+        r_of(u)
+        theta = to_theta(u)
+        d = d_theta(theta)
+        if d is None:
+            return np.zeros((r_of(u).size, u.size))
+        scale = (hi_u - lo_u) * np.where(logs, theta, 1.0)
+        cols = d * scale[None, :]
+        w = 1.0 / sf
+        w = w if w_s is None else np.concatenate([w, w_s])
+        cols = cols * w[:, None]
+        return cols if keep is None else cols[keep]
+
     points = [to_u(s) for s in seeds]
     if grid or not points:
         points += [np.array(g) for g in np.stack(np.meshgrid(
@@ -332,20 +380,50 @@ def fit(name, evaluate, measured, noise, parameters=(), seeds=(), *, max_nfev=40
             continue
         tried.append(u)
         res = least_squares(r_of, u, bounds=(0.0, 1.0), method="trf", diff_step=1e-4,
-                            x_scale=1.0, max_nfev=max_nfev)
+                            x_scale=1.0, max_nfev=max_nfev,
+                            jac="2-point" if sensitivity is None else jac_u)
         c = float(r_of(res.x) @ r_of(res.x))
         if c < best_cost:
             best_cost, best_u = c, np.clip(res.x, 0.0, 1.0)
     theta = to_theta(best_u)
     e_f, e_s = rel(theta)
-    jac = _jacobian(lambda t: np.concatenate(
-        [x.ravel() for x in rel(t) if x is not None]), theta, lo, hi)
+    size = e_f.size + (0 if e_s is None else e_s.size)
+    if not jacobian:
+        jac = np.full((size, theta.size), np.nan)
+    elif sensitivity is not None and d_theta(theta) is not None:
+        jac = d_theta(theta)
+    else:
+        jac = _jacobian(lambda t: np.concatenate(
+            [x.ravel() for x in rel(t) if x is not None]), theta, lo, hi)
     names = [p[0] for p in parameters]
     span = 1e-6
     at = tuple(nm for nm, u in zip(names, best_u, strict=True) if u < span or u > 1 - span)
     return Fit(name, dict(zip(names, (float(t) for t in theta), strict=True)), e_f, e_s, jac,
                calls[0], at, {nm: (float(a), float(b)) for nm, a, b in zip(names, lo, hi,
                                                                           strict=True)})
+
+
+def _residual_derivatives(measured, model, dF, dS):
+    """:func:`residuals` of ``model`` and their derivatives from its modal sensitivities
+    (``dF`` (model modes, k) Hz per unit, ``dS`` (sensors, model modes, k)); the pairing
+    is held fixed.  The shape residual's scale ``a`` is differentiated too."""
+    e_f, e_s = residuals(measured, model)
+    k = dF.shape[1]
+    de_f = np.zeros((e_f.size, k))
+    de_s = None if e_s is None else np.zeros(e_s.shape + (k,))
+    shapes = _shapes_at(model, measured.positions)
+    if e_s is not None and (shapes is not model.shapes or shapes is None):
+        raise StatsError("sensitivities need the model's shapes at the measured positions")
+    f_m = measured.frequencies_hz
+    for i, j, _ in pair(measured, model, n_modes=e_f.size):
+        de_f[i] = dF[j] / f_m[i]
+        if de_s is not None:
+            phi_m, phi, dphi = measured.shapes[:, i], shapes[:, j], dS[:, j, :]
+            pp, pm = float(phi @ phi), float(phi @ phi_m)
+            a = pm / max(pp, 1e-300)
+            da = (dphi.T @ phi_m) / pp - 2 * pm * (dphi.T @ phi) / pp**2
+            de_s[:, i, :] = (np.outer(phi, da) + a * dphi) / np.max(np.abs(phi_m))
+    return e_f, e_s, de_f, de_s
 
 
 def _jacobian(f, theta, lo, hi):

@@ -1,0 +1,127 @@
+"""Eigen-sensitivities: a beam's FE modal data and its derivatives in the parameters that
+make the beam (an added mass, its position, a spring, a stiffness factor, a load).
+
+For mass-normalised modes of ``K phi = lambda M phi`` (Fox & Kapoor 1968, AIAA J. 6(12);
+Nelson 1976 for the mode's own component):
+
+    d lambda_i = phi_i^T (dK - lambda_i dM) phi_i
+    d phi_i    = sum_{j != i} phi_j phi_j^T (dK - lambda_i dM) phi_i / (lambda_i - lambda_j)
+                 - 1/2 (phi_i^T dM phi_i) phi_i
+
+with the sum over every mode of the model (the full decomposition: the expansion is then
+exact).  ``dK`` and ``dM`` are differences of the assembled matrices on the same nodes,
+which costs an assembly per parameter and no eigen-solve; a parameter that moves the mesh
+itself (a segment's end, which must sit on a node) falls back to a difference of the modal
+data.  One call gives the frequencies, the shapes at the sensors and their Jacobian for
+about the cost of one response: a least-squares fit with ``k`` parameters saves ``k``
+solves per iteration.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.linalg
+
+from .beam import assemble, fe_modal_data
+from .modal import ModalData
+
+__all__ = ["modal_sensitivities"]
+
+RIGID_HZ = 1e-2  # modes below are rigid-body modes (as models.modal.modal_analysis)
+
+
+def _step(value, low, high, log):
+    """A forward step (backward at the upper bound) of ``value`` within [low, high]."""
+    h = 1e-6 * (abs(value) if log else (high - low))
+    h = max(h, 1e-12 * max(abs(value), 1.0))
+    return -h if value + h > high else h
+
+
+def modal_sensitivities(make_beam, values, n_modes, positions, *, bounds, logs=None,
+                        theory="euler", n_elements=30, lazy=False):
+    """The modal data of ``make_beam(values)`` (FE, ``n_elements``, shapes at
+    ``positions`` scaled to a largest entry of +1) and its derivatives: ``(md, dF, dS)``
+    with ``dF`` (modes, k) in Hz per parameter unit and ``dS`` (sensors, modes, k).
+    ``bounds`` [(low, high)] keep the difference steps inside the parameters' ranges.
+    ``lazy=True``: ``(md, derivatives)`` with ``derivatives()`` giving ``(dF, dS)`` when
+    called (an optimizer's rejected trial point never needs them)."""
+    values = np.asarray(values, dtype=float)
+    k = values.size
+    logs = [False] * k if logs is None else list(logs)
+    fe = assemble(make_beam(list(values)), n_elements, theory=theory)
+    lam, phi = scipy.linalg.eigh(fe.K, fe.M, driver="gvd")
+    if lam[0] < -1e-8 * max(abs(lam[-1]), 1.0):
+        raise ValueError(f"K is not positive semi-definite (eigenvalue {lam[0]:.4g}): an axial "
+                         f"compression beyond the buckling load, or a negative stiffness")
+    f_all = np.sqrt(np.clip(lam, 0.0, None)) / (2 * math.pi)
+    sel = np.flatnonzero(f_all > RIGID_HZ)[:n_modes]
+    T = fe.interpolation(positions)
+    U = T @ phi[:, sel]
+    peak_at = np.argmax(abs(U), axis=0)
+    cols = np.arange(sel.size)
+    c = U[peak_at, cols]
+    c = np.where(c == 0, 1.0, c)
+    md = ModalData(f_all[sel], U / c, np.asarray(positions, dtype=float),
+                   source=f"{fe!r} (sensitivities)")
+    def derivatives():
+        return _derivatives(make_beam, values, bounds, logs, theory, n_elements, positions,
+                            fe, lam, phi, sel, T, U, c, peak_at, md)
+    if lazy:
+        return md, derivatives
+    return (md, *derivatives())
+
+
+def _derivatives(make_beam, values, bounds, logs, theory, n_elements, positions, fe, lam,
+                 phi, sel, T, U, c, peak_at, md):
+    k = values.size
+    cols = np.arange(sel.size)
+    dF, dS = np.zeros((sel.size, k)), np.zeros((U.shape[0], sel.size, k))
+    lam_s = lam[sel]
+    denom = lam_s[None, :] - lam[:, None]  # (all modes, selected): lambda_i - lambda_j
+    denom[sel, cols] = np.inf  # the mode's own term is Nelson's, below
+    for p in range(k):
+        lo, hi = bounds[p]
+        step = _step(values[p], lo, hi, logs[p])
+        for h in (step, -step):  # the other side when a step leaves the solvable (buckling)
+            try:
+                column = _column(make_beam, values, p, h, theory, n_elements, positions,
+                                 fe, sel, md)
+                break
+            except (ValueError, np.linalg.LinAlgError):
+                column = None
+        if column is None:
+            raise ValueError(f"no response on either side of parameter {p} = {values[p]:g}")
+        if column[0] == "modal":
+            dF[:, p], dS[:, :, p] = column[1], column[2]
+            continue
+        fe2 = column[1]
+        dK, dM = (fe2.K - fe.K) / h, (fe2.M - fe.M) / h
+        A, B = phi.T @ dK @ phi[:, sel], phi.T @ dM @ phi[:, sel]
+        G = A - B * lam_s[None, :]
+        dlam = G[sel, cols]
+        C = G / denom
+        C[sel, cols] = -0.5 * B[sel, cols]
+        dU = T @ (phi @ C)
+        dF[:, p] = dlam / (8 * math.pi**2 * np.maximum(md.frequencies_hz, 1e-300))
+        dc = dU[peak_at, cols]
+        dS[:, :, p] = dU / c - U * (dc / c**2)
+    return dF, dS
+
+
+def _column(make_beam, values, p, h, theory, n_elements, positions, fe, sel, md):
+    """Parameter ``p`` moved by ``h``: ("matrices", the model on the same nodes), or --
+    when the move shifts the mesh (a segment's end must sit on a node) -- ("modal", dF,
+    dS) from the modal data's difference."""
+    moved = values.copy()
+    moved[p] += h
+    beam = make_beam(list(moved))
+    try:
+        return "matrices", assemble(beam, theory=theory, nodes=fe.nodes)
+    except ValueError as exc:
+        if "segments must start and end at nodes" not in str(exc):
+            raise
+    md2 = fe_modal_data(assemble(beam, n_elements, theory=theory), sel.size, positions)
+    s2 = md2.shapes * np.sign(np.sum(md2.shapes * md.shapes, axis=0))
+    return "modal", (md2.frequencies_hz - md.frequencies_hz) / h, (s2 - md.shapes) / h
