@@ -1,10 +1,23 @@
 """Sim-to-real gap diagnosis: where a nominal beam model misses the measured modes
 (per mode and along the beam), which unmodelled effect of the library causes it (fitted
-on training modes, scored on held-out ones), and how far the gap shrinks once added."""
+on training modes, scored on held-out ones), and how far the gap shrinks once added.
+
+A user's own effect is a :class:`Effect`, a frame of the effect net like the library's:
+``diagnose(nominal, measured, library=EFFECTS + (mine,))``."""
 
 from .diagnose import Diagnosis, DiagnosisError, diagnose
-from .effects import EFFECTS, FAMILIES, Effect, FitResult, effect_space, fit_effect, response_of
+from .effects import (
+    EFFECTS,
+    FAMILIES,
+    Effect,
+    FitResult,
+    effect_space,
+    effects_of,
+    fit_effect,
+    response_of,
+)
 from .localize import gap_terms, residual_forces
 
 __all__ = ["EFFECTS", "FAMILIES", "Diagnosis", "DiagnosisError", "Effect", "FitResult", "diagnose",
-           "effect_space", "fit_effect", "gap_terms", "residual_forces", "response_of"]
+           "effect_space", "effects_of", "fit_effect", "gap_terms", "residual_forces",
+           "response_of"]

@@ -25,10 +25,20 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import stats as _st
 
+from models.beam import assemble, fe_modal_data
+from models.sensitivity import modal_sensitivities
 from search.stats import ALPHA, judge, noise_of
 from search.stats import fit as stats_fit
 
-from .effects import EFFECTS, FitResult, fit_effect, response_of
+from .effects import (
+    EFFECTS,
+    FitResult,
+    effect_space,
+    effects_of,
+    fit_effect,
+    from_unit,
+    response_of,
+)
 from .localize import gap_terms, residual_forces, strain_energy_change
 
 __all__ = ["NONE_LEVEL", "Diagnosis", "DiagnosisError", "Scored", "diagnose",
@@ -147,6 +157,10 @@ class _Problem:
     n_model: int
     n_elements: int
     noise: object = None
+    # the fits' engine: "lsq" (bounded least squares on FE responses, from a scan) or
+    # "scan" (the earlier path: closed forms where they exist, fit_effect's Brent and
+    # Nelder-Mead), kept as the benchmark's baseline
+    engine: str = "lsq"
 
     def gap(self, md, modes):
         return _gap(self.measured, md, modes, self.noise_freq, self.noise_shape)
@@ -155,12 +169,45 @@ class _Problem:
         x = self.measured.positions
         if x is None:  # frequencies alone: the shapes are not compared
             x = np.array([0.0, beam.length])
-        return response_of(beam, self.n_model, x, theory=theory, n_elements=self.n_elements)
+        if self.engine == "scan":
+            return response_of(beam, self.n_model, x, theory=theory,
+                               n_elements=self.n_elements)
+        # FE throughout: a closed form costs a root search per mode (9 ms for 8 modes
+        # against 1.4 ms), and the FE's error (< 1e-4 over six modes) is within the
+        # judgement's model-precision floor
+        return fe_modal_data(assemble(beam, self.n_elements, theory=theory), self.n_model, x)
+
+    def gap_of(self, beam, theory, modes):
+        """The gap of ``beam`` on ``modes``; inf where it has no response (past
+        buckling)."""
+        try:
+            return self.gap(self.response(beam, theory), modes)
+        except (ValueError, RuntimeError, np.linalg.LinAlgError):
+            return math.inf
+
+    def sensitivity(self, make_beam, parameters, theory="euler"):
+        """``values -> (ModalData, derivatives)`` of ``make_beam(values)`` for search.stats.fit
+        (None where no response exists), or None on the "scan" engine (differences)."""
+        if self.engine == "scan" or not parameters:
+            return None
+        x = self.measured.positions
+        bounds = [(p[1], p[2]) for p in parameters]
+        logs = [len(p) > 3 for p in parameters]
+
+        def sens(values):
+            positions = x if x is not None else np.array([0.0, make_beam(values).length])
+            try:
+                return modal_sensitivities(make_beam, values, self.n_model, positions,
+                                           bounds=bounds, logs=logs, theory=theory,
+                                           n_elements=self.n_elements, lazy=True)
+            except (ValueError, RuntimeError, np.linalg.LinAlgError):
+                return None  # past buckling, say: misses every mode
+        return sens
 
 
-def _check(nominal, measured, holdout, noise_freq, noise_shape, effects):
+def _check(nominal, measured, holdout, noise_freq, noise_shape, effects, library):
     """The inputs a diagnosis can use, or DiagnosisError; the (train, held-out) modes."""
-    known = {e.name for e in EFFECTS} | {e.label for e in EFFECTS}
+    known = {e.name for e in library} | {e.label for e in library}
     if effects is not None and not set(effects) <= known:
         raise DiagnosisError(f"unknown effects {sorted(set(effects) - known)}; expected "
                              f"some of {sorted(known)}")
@@ -211,31 +258,68 @@ def localize(nominal, problem):
             "strain_energy": strain_energy_change(nominal, measured)}
 
 
-def fit_candidates(nominal, problem, candidates, executor=None):
+def _train(beam, problem, effect, seeds=()):
+    """``effect`` on ``beam`` fitted to the training modes: bounded least squares
+    (:func:`search.stats.fit`) from the best two points of a scan (a located effect's
+    position at eleven places, the ends included, and at each of ``seeds``, by five
+    levels of its second parameter; any further one at its lower quarter); a
+    :class:`FitResult`."""
+    bounds = effect.checked_bounds(beam)
+    k = len(bounds)
+    if effect.located:  # the ends too: a tip mass is the commonest of all
+        xs = [*np.linspace(0.0, 1.0, 11), *(s / beam.length for s in seeds)]
+        grid = [[x, v, *[0.15] * (k - 2)] for x in xs for v in (0.1, 0.3, 0.5, 0.7, 0.9)]
+    else:
+        grid = [[v, *[0.5] * (k - 1)] for v in np.linspace(0.02, 0.98, 9)] if k else [[]]
+    scan = [tuple(from_unit(effect, bounds, u)) for u in grid]
+
+    def evaluate(values):
+        try:
+            return problem.response(effect.apply(beam, list(values)), effect.theory)
+        except (ValueError, RuntimeError, np.linalg.LinAlgError):
+            return None  # past buckling, say: misses every mode
+
+    params = [(name, lo, hi, "log") if lg else (name, lo, hi)
+              for name, (lo, hi), lg in zip(effect.parameters, bounds, effect.log,
+                                            strict=True)]
+    f = stats_fit(effect.label, evaluate, problem.measured, problem.noise, params, scan,
+                  modes=problem.train, grid=False, starts=2, jacobian=False,
+                  sensitivity=problem.sensitivity(lambda v: effect.apply(beam, list(v)),
+                                                  params, effect.theory))
+    values = [f.values[p[0]] for p in params]
+    out = effect.apply(beam, values)
+    return FitResult(effect, values, problem.gap_of(out, effect.theory, problem.train), out)
+
+
+def fit_candidates(nominal, problem, candidates, executor=None, seeds=()):
     """Each candidate effect fitted on the training modes and scored on the held-out
-    ones (through ``executor`` when given); a list of :class:`Scored`."""
+    ones (through ``executor`` when given; ``seeds``: positions from the localization);
+    a list of :class:`Scored`."""
     def train_gap(md):
         return problem.gap(md, problem.train)
 
     def fit(effect):
+        if problem.engine == "lsq":
+            return _train(nominal, problem, effect, seeds)
         return fit_effect(effect, nominal, train_gap, n_modes=problem.n_model,
                           positions=problem.measured.positions, n_elements=problem.n_elements)
 
     fits = list(executor.map(fit, candidates)) if executor is not None else \
         [fit(e) for e in candidates]
-    return [Scored(r, problem.gap(problem.response(r.beam, r.effect.theory), problem.held),
-                   r.effect.name) for r in fits]
+    return [Scored(r, problem.gap_of(r.beam, r.effect.theory, problem.held), r.effect.name)
+            for r in fits]
 
 
 def fit_pairs(nominal, problem, singles, candidates, *, firsts=3, seeds=()):
-    """Each of the best ``firsts`` singles grown by a second effect: the second fitted on
-    top of the first, then both effects' parameters fitted together (bounded least
-    squares on the training modes, started there and from ``seeds``: a position from the
-    localization for the located parameters)."""
+    """Each of the best ``firsts`` singles grown by a second effect, both effects'
+    parameters fitted together (bounded least squares on the training modes) from the two
+    singles' own fits (the "scan" engine: the second fitted on top of the first) and from
+    ``seeds``, a position from the localization for the located parameters."""
     def train_gap(md):
         return problem.gap(md, problem.train)
 
     out, seen = [], set()
+    by_label = {c.fit.effect.label: c for c in singles}
     for first in sorted(singles, key=Scored.rank)[:firsts]:
         for e in candidates:
             # the same end's flexibility twice is a second spring there (a clamped end
@@ -251,9 +335,16 @@ def fit_pairs(nominal, problem, singles, candidates, *, firsts=3, seeds=()):
             if key in seen:
                 continue  # the same pair the other way round: one joint fit
             seen.add(key)
-            second = fit_effect(e, first.fit.beam, train_gap, n_modes=problem.n_model,
-                                positions=problem.measured.positions,
-                                n_elements=problem.n_elements)
+            if problem.engine == "lsq":  # the joint fit starts from the second's own fit
+                own = by_label.get(e.label)
+                bounds = e.checked_bounds(first.fit.beam)
+                guess = list(own.fit.values) if own is not None and not again else \
+                    from_unit(e, bounds, [0.5] * len(bounds))
+                second = FitResult(e, guess, math.inf, e.apply(first.fit.beam, guess))
+            else:
+                second = fit_effect(e, first.fit.beam, train_gap, n_modes=problem.n_model,
+                                    positions=problem.measured.positions,
+                                    n_elements=problem.n_elements)
             pair = Scored(second, None, f"{first.fit.effect.label}+{e.label}", first.fit)
             joint = _joint(nominal, problem, pair, seeds)
             out.append(joint)
@@ -266,7 +357,7 @@ def _bounds(nominal, scored):
     parts = ([scored.first] if scored.first else []) + [scored.fit]
     beam = nominal
     for part in parts:
-        for name, (lo, hi), lg in zip(part.effect.parameters, part.effect.bounds(beam),
+        for name, (lo, hi), lg in zip(part.effect.parameters, part.effect.checked_bounds(beam),
                                       part.effect.log, strict=True):
             label = f"{part.effect.label}: {name}" if scored.first else name
             out.append((label, lo, hi, "log") if lg else (label, lo, hi))
@@ -297,7 +388,9 @@ def _joint(nominal, problem, pair, seeds):
                 guess[i] = float(np.clip(x, b[1], b[2]))
         start.append(tuple(guess))
     f = stats_fit(pair.name, _evaluate(nominal, problem, pair), problem.measured,
-                  problem.noise, bounds, start, modes=problem.train, grid=False)
+                  problem.noise, bounds, start, modes=problem.train, grid=False,
+                  jacobian=False, sensitivity=problem.sensitivity(
+                      lambda v: pair.apply(nominal, list(v)), bounds, pair.theory))
     values = [f.values[b[0]] for b in bounds]
     k = len(pair.first.values)
     first_beam = pair.first.effect.apply(nominal, values[:k])
@@ -330,7 +423,9 @@ def _stat(nominal, problem, scored, *, refit=True, seeds=()):
             starts.append(tuple(guess))
     return stats_fit(name, evaluate, problem.measured, problem.noise, bounds, starts,
                      modes=None if refit else problem.train, grid=False,
-                     starts=len(starts) if refit else 0)
+                     starts=len(starts) if refit else 0, jacobian=refit,
+                     sensitivity=problem.sensitivity(
+                         lambda v: scored.apply(nominal, list(v)), bounds, scored.theory))
 
 
 def _nominal_fit(nominal, problem):
@@ -338,24 +433,34 @@ def _nominal_fit(nominal, problem):
     return stats_fit("none", lambda v: md, problem.measured, problem.noise)
 
 
-def _passes(verdict, name, problem, trained):
-    """Whether a candidate's fit passes at the verdict's alpha: its chi-square; for the
-    candidate the noise was estimated from, the held-out residuals of its training fit
-    against the training ones (F test: the noise level cancels), or -- nothing held out
-    -- no test at all."""
-    if verdict.estimated_here and verdict.noise.model == name:
-        if not problem.held:
-            return True
-        f = trained[name]
-        held_rows, train_rows = _rows(f, problem.held), _rows(f, problem.train)
-        r, _ = f.weighted(verdict.noise, problem.measured)
-        n_h = int(held_rows.sum())
-        dof_t = int(train_rows.sum()) - f.k - (0 if f.e_s is None else len(problem.train))
-        if dof_t <= 0:
-            return True
-        F = (r[held_rows] @ r[held_rows] / n_h) / (r[train_rows] @ r[train_rows] / dof_t)
-        return bool(_st.f.sf(F, n_h, dof_t) >= verdict.alpha)
-    return verdict.p_value[name] >= verdict.alpha
+def _passes(verdict, name, problem, trained, stats):
+    """Whether a candidate passes at the verdict's alpha: its chi-square in the noise, and
+    -- the noise estimated (in part), an effect and modes held out -- Chow's predictive
+    test too (the noise level cancels): the rise of the residual sum of squares from the
+    training fit to the fit of every mode, per held-out degree of freedom, against the
+    training fit's per degree of freedom, an F variate when the candidate is right (Chow
+    1960, Econometrica 28(3)).  The candidate the noise was read from has its chi-square
+    by construction and takes Chow's test alone; with nothing held out it takes none."""
+    test_chow = verdict.noise.estimated and problem.held and name != "none"
+    if verdict.estimated_here and verdict.noise.model == name and not test_chow:
+        return True
+    if not (verdict.estimated_here and verdict.noise.model == name) and \
+            verdict.p_value[name] < verdict.alpha:
+        return False
+    if not test_chow:
+        return True
+    f, full = trained[name], stats[name]
+    train_rows = _rows(f, problem.train)
+    r_t, _ = f.weighted(verdict.noise, problem.measured)
+    r_a, _ = full.weighted(verdict.noise, problem.measured)
+    scales = 0 if f.e_s is None else 1
+    dof_t = int(train_rows.sum()) - f.k - scales * len(problem.train)
+    dof_h = int((~train_rows).sum()) - scales * len(problem.held)
+    if dof_t <= 0 or dof_h <= 0:
+        return True
+    rss_t = float(r_t[train_rows] @ r_t[train_rows])
+    F = max(float(r_a @ r_a) - rss_t, 0.0) / dof_h / max(rss_t / dof_t, 1e-300)
+    return bool(_st.f.sf(F, dof_h, dof_t) >= verdict.alpha)
 
 
 def _rows(f, modes):
@@ -374,29 +479,45 @@ def _shrink(candidate, before):
 
 
 def diagnose(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=None,
-             alpha=ALPHA, pairs=True, n_elements=30, executor=None, effects=None):
+             alpha=ALPHA, pairs=True, n_elements=30, executor=None, effects=None,
+             engine="lsq", library=EFFECTS):
     """Diagnose the gap between the ``nominal`` Beam and ``measured`` ModalData.
 
     localize -> fit the candidates (pairs, jointly, when no single effect passes) ->
     judge (:mod:`search.stats`) -> report.  The noise: the file's, else ``noise_freq`` /
     ``noise_shape`` (relative standard deviations), else estimated.  Returns a
     :class:`Diagnosis`.  ``executor`` (a concurrent.futures Executor) fits the candidates
-    concurrently.  ``effects`` (names or labels of :data:`EFFECTS`) limits the
-    candidates; default: the whole library.
+    concurrently.  ``library``: the candidate effects (:class:`gap.Effect`; default
+    :data:`EFFECTS`; add one's own as ``EFFECTS + (mine,)``), taken from the frames of
+    their net (:func:`gap.effect_space`).  ``effects`` (names or labels) limits them.
     """
-    train, held = _check(nominal, measured, holdout, noise_freq, noise_shape, effects)
+    try:
+        net = effect_space(tuple(library))
+    except ValueError as exc:
+        raise DiagnosisError(str(exc)) from None
+    train, held = _check(nominal, measured, holdout, noise_freq, noise_shape, effects,
+                         effects_of(net))
     n = measured.n_modes
     noise = noise_of(measured, noise_freq, noise_shape)
     sf, ss = noise.sigmas(measured)  # provisional where unknown: the fits' weights
     problem = _Problem(measured, train, held, float(np.median(sf)),
-                       1.0 if ss is None else float(np.median(ss)), n + 2, n_elements, noise)
+                       1.0 if ss is None else float(np.median(ss)), n + 2, n_elements, noise,
+                       engine)
     found = localize(nominal, problem)
-    candidates = [e for e in EFFECTS if e.applicable(nominal) and (
-        effects is None or e.name in effects or e.label in effects)]
-    singles = sorted(fit_candidates(nominal, problem, candidates, executor), key=Scored.rank)
-    stats = {"none": _nominal_fit(nominal, problem)}
+    candidates = [e.at_sensors(measured.positions) for e in effects_of(net)
+                  if (effects is None or e.name in effects or e.label in effects)
+                  and not (e.sensors and measured.positions is None)]
+    candidates = [e for e in candidates if e.applicable(nominal)]
+    for e in candidates:  # a user's effect with bad bounds is refused before any fit
+        try:
+            e.checked_bounds(nominal)
+        except (ValueError, TypeError) as exc:
+            raise DiagnosisError(str(exc)) from None
     rf = found["where"]["position"]
     seeds = [] if rf is None else [rf["x"]]
+    singles = sorted(fit_candidates(nominal, problem, candidates, executor, seeds),
+                     key=Scored.rank)
+    stats = {"none": _nominal_fit(nominal, problem)}
     stats.update({c.fit.effect.label: _stat(nominal, problem, c, seeds=seeds)
                   for c in singles})
     trained = {"none": stats["none"]}
@@ -404,7 +525,7 @@ def diagnose(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=No
                     for c in singles})
     by_name = {c.fit.effect.label: c for c in singles}
     verdict = judge(list(stats.values()), measured, noise, alpha=alpha)
-    passing = [m for m in stats if _passes(verdict, m, problem, trained)]
+    passing = [m for m in stats if _passes(verdict, m, problem, trained, stats)]
     paired = []
     if pairs and "none" not in passing and not [m for m in passing if m != "none"]:
         paired = fit_pairs(nominal, problem, singles, candidates, seeds=seeds)
@@ -413,7 +534,7 @@ def diagnose(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=No
             trained[c.name] = _stat(nominal, problem, c, refit=False)
             by_name[c.name] = c
         verdict = judge(list(stats.values()), measured, noise, alpha=alpha)
-        passing = [m for m in stats if _passes(verdict, m, problem, trained)]
+        passing = [m for m in stats if _passes(verdict, m, problem, trained, stats)]
     return _report(nominal, problem, found, verdict, passing, by_name)
 
 
@@ -431,7 +552,7 @@ def _report(nominal, problem, found, verdict, passing, by_name):
     sf, ss = full.sigmas(measured)
     report = _Problem(measured, problem.train, problem.held, float(np.median(sf)),
                       1.0 if ss is None else float(np.median(ss)), problem.n_model,
-                      problem.n_elements, full)
+                      problem.n_elements, full, problem.engine)
     base = report.response(nominal)
     before = (report.gap(base, report.train), report.gap(base, report.held))
     common = dict(nominal=_describe(nominal),

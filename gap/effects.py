@@ -7,15 +7,18 @@ on training modes (scipy.optimize, bounded; stiffnesses and masses in log space)
 
 Families (the net's first level) and effects (its second): boundary
 (support_flexibility; rotational_restraint of a pinned end; translational_flexibility of a
-clamped end), mass (added_mass; rotary_mass, with its rotary inertia),
-stiffness (stiffness_scale, local_stiffness_loss, axial_load) and section theory
-(shear_deformation).
+clamped end), mass (added_mass; rotary_mass, with its rotary inertia; sensor_mass, equal
+masses at the sensors), stiffness (stiffness_scale, local_stiffness_loss with its width,
+axial_load) and section theory (shear_deformation).  A user's own effect is an
+:class:`Effect` added to the library (``diagnose(..., library=EFFECTS + (mine,))``).
 """
 
 from __future__ import annotations
 
+import functools
 import math
-from dataclasses import dataclass
+import re
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import minimize, minimize_scalar
@@ -24,8 +27,8 @@ from frames import KnowledgeBase
 from models.beam import assemble, fe_modal_data
 from models.exact import exact_modal_data, has_closed_form
 
-__all__ = ["EFFECTS", "FAMILIES", "Effect", "FitResult", "effect_space", "fit_effect",
-           "response_of"]
+__all__ = ["EFFECTS", "FAMILIES", "Effect", "FitResult", "effect_space", "effects_of",
+           "fit_effect", "from_unit", "response_of"]
 
 
 def _tip(beam):
@@ -52,9 +55,31 @@ def _buckling(beam):
     return _BUCKLING.get(frozenset([beam.left, beam.right]), 1.0) * _pcr(beam)
 
 
+_NAME = re.compile(r"[a-z][a-z0-9_]*\Z")
+
+
 @dataclass(frozen=True)
 class Effect:
-    """One effect: named parameters with (low, high) bounds, ``apply(beam, values)``."""
+    """One effect of the library, and the public way to add one's own.
+
+    ``name``: a snake_case name (DESIGN.md's vocabulary, or a new one in its style);
+    ``family``: its family frame ("boundary", "mass", "stiffness", "section theory" or a
+    new one); ``where``: "left" / "right" (an end), "both" or "" (along the beam);
+    ``parameters``: names with units, a position along the beam first and named
+    ``"position (m)"`` when ``located``; ``bounds(beam)``: their physical (low, high), SI;
+    ``log``: per parameter, fitted in log space (a stiffness, a mass: low > 0);
+    ``apply(beam, values)``: the nominal Beam grown by the effect (a new Beam: with_mass,
+    with_spring, with_segment, with_axial_load, with_ends); ``theory``: "euler" or
+    "timoshenko"; ``applies(beam)``: whether it applies to a beam (default: always, or
+    when its end can take a spring); ``sensors``: ``apply(beam, values, positions)`` also
+    takes the sensor positions of the measurement (sensor mass loading).
+
+    >>> root_crack = Effect("root_crack", "stiffness", "", ("factor on EI",),
+    ...                     lambda b: [(0.05, 1.0)], (False,),
+    ...                     lambda b, v: b.with_segment(0.0, 0.02 * b.length, v[0]))
+    >>> root_crack.label
+    'root_crack'
+    """
 
     name: str  # the vocabulary of DESIGN.md
     family: str
@@ -65,18 +90,68 @@ class Effect:
     apply: object  # (beam, values) -> Beam
     theory: str = "euler"
     located: bool = False  # the parameters include a position along the beam
+    applies: object = None  # beam -> bool; None: the library's rule
+    sensors: bool = False  # apply(beam, values, positions): the sensors' positions too
+
+    def __post_init__(self):
+        bad = []
+        if not isinstance(self.name, str) or not _NAME.match(self.name):
+            bad.append(f"name {self.name!r} (expected snake_case, like 'added_mass')")
+        if not isinstance(self.family, str) or not self.family:
+            bad.append(f"family {self.family!r} (expected a family name)")
+        if self.where not in ("", "left", "right", "both"):
+            bad.append(f"where {self.where!r} (expected '', 'left', 'right' or 'both')")
+        if len(tuple(self.log)) != len(tuple(self.parameters)):
+            bad.append(f"log {tuple(self.log)!r} (expected one flag per parameter, "
+                       f"{len(tuple(self.parameters))})")
+        if not callable(self.apply) or not callable(self.bounds):
+            bad.append("apply and bounds (expected callables)")
+        if self.theory not in ("euler", "timoshenko"):
+            bad.append(f"theory {self.theory!r} (expected 'euler' or 'timoshenko')")
+        if self.located and (not self.parameters or self.parameters[0] != "position (m)"):
+            bad.append("parameters (a located effect's first is 'position (m)')")
+        if bad:
+            raise ValueError(f"effect {self.name!r}: bad " + "; bad ".join(bad))
 
     @property
     def label(self):
         return f"{self.name}@{self.where}" if self.where else self.name
 
+    def checked_bounds(self, beam):
+        """``bounds(beam)``, checked: one finite (low, high) per parameter, low < high,
+        low > 0 where fitted in log space."""
+        out = [tuple(float(v) for v in b) for b in self.bounds(beam)]
+        if len(out) != len(self.parameters):
+            raise ValueError(f"effect {self.label}: bounds gave {len(out)} ranges for "
+                             f"{len(self.parameters)} parameters")
+        for name, (lo, hi), lg in zip(self.parameters, out, self.log, strict=True):
+            if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi) or (lg and lo <= 0):
+                raise ValueError(f"effect {self.label}: parameter {name!r} has bounds "
+                                 f"({lo:g}, {hi:g}); expected finite low < high"
+                                 + (", low > 0 (log)" if lg else ""))
+        return out
+
+    def at_sensors(self, positions):
+        """A sensor-dependent effect bound to the sensor ``positions`` (m): an ordinary
+        Effect."""
+        if not self.sensors:
+            return self
+        return replace(self, apply=functools.partial(_at, self.apply, tuple(
+            float(x) for x in positions)), sensors=False)
+
     def applicable(self, beam):
+        if self.applies is not None:
+            return bool(self.applies(beam))
         if self.name == "rotational_restraint":
             sides = ("left", "right") if self.where == "both" else (self.where,)
             return all(getattr(beam, s) == "pinned" for s in sides)
         if self.name == "translational_flexibility":
             return getattr(beam, self.where) == "clamped"
         return not self.where or _end_effect(beam, self.where) is not None
+
+
+def _at(apply, positions, beam, values):
+    return apply(beam, values, positions)
 
 
 def _end_effect(beam, side):
@@ -105,10 +180,16 @@ def _support(side):
 
 
 def _local_loss(beam, values):
-    x, factor = values
-    half = 0.05 * beam.length
-    a, b = max(0.0, x - half), min(beam.length, x + half)
+    x, factor, width = values
+    a, b = max(0.0, x - width / 2), min(beam.length, x + width / 2)
     return beam.with_segment(a, b, stiffness_factor=factor)
+
+
+def _sensor_mass(beam, values, positions):
+    """Equal masses at the sensors (accelerometers and their cables)."""
+    for x in positions:
+        beam = beam.with_mass(x, values[0])
+    return beam
 
 
 def _translation(side):
@@ -156,12 +237,17 @@ EFFECTS = (
            (False, True, True),
            lambda b, v: b.with_mass(v[0], v[1], rotary_inertia=v[1] * v[2] ** 2),
            located=True),
+    # sensor mass loading: one mass per sensor, alike (1e-4 to 0.1 of the beam's mass)
+    Effect("sensor_mass", "mass", "", ("mass per sensor (kg)",),
+           lambda b: [(1e-4 * b.mass, 0.1 * b.mass)], (True,), _sensor_mass, sensors=True),
     Effect("stiffness_scale", "stiffness", "", ("factor on EI",),
            lambda b: [(0.5, 2.0)], (False,),
            lambda b, v: b.with_segment(0.0, b.length, stiffness_factor=v[0])),
-    Effect("local_stiffness_loss", "stiffness", "", ("position (m)", "factor on EI"),
-           lambda b: [(0.0, b.length), (0.05, 1.0)], (False, False), _local_loss,
-           located=True),
+    # a crack, corrosion, a loose bolt: EI reduced over a width, fitted (0.02-0.3 L)
+    Effect("local_stiffness_loss", "stiffness", "",
+           ("position (m)", "factor on EI", "width (m)"),
+           lambda b: [(0.0, b.length), (0.05, 1.0), (0.02 * b.length, 0.3 * b.length)],
+           (False, False, True), _local_loss, located=True),
     # from 0.95 of the beam's own buckling load in compression to 50 pinned-pinned loads
     # of tension (a compression of 0.3 Pcr was outside the old -0.2 Pcr bound)
     Effect("axial_load", "stiffness", "", ("axial load (N, tension +)",),
@@ -173,17 +259,29 @@ EFFECTS = (
 FAMILIES = ("boundary", "mass", "stiffness", "section theory")
 
 
-def effect_space():
-    """The effect library as frames: a root, one frame per family, one per effect
-    (``effect``, ``family`` and ``where`` slots; ``impl`` the Effect)."""
+def effect_space(library=EFFECTS):
+    """The effect library as a net of frames: a root, one frame per family, one per
+    effect (``effect``, ``family`` and ``where`` slots; ``impl`` the Effect itself).  The
+    diagnosis takes its candidates from these frames; a user's Effect in ``library`` is a
+    frame like the others (under a family frame of its own when its family is new)."""
     kb = KnowledgeBase()
-    kb.create("effects", slots={"family": None, "effect": None})
-    for fam in FAMILIES:
+    kb.create("effects", slots={"family": None, "effect": None, "impl": None})
+    families = list(dict.fromkeys([*FAMILIES, *(e.family for e in library)]))
+    for fam in families:
         kb.create(fam.replace(" ", "_"), ["effects"], slots={"family": fam})
-    for e in EFFECTS:
+    for e in library:
+        if not isinstance(e, Effect):
+            raise ValueError(f"the effect library holds {e!r}; expected gap.Effect objects")
+        if e.label in kb:
+            raise ValueError(f"the effect library has {e.label!r} twice")
         kb.create(e.label, [e.family.replace(" ", "_")],
-                  slots={"effect": e.name, "where": e.where or "", "impl": e.label})
+                  slots={"effect": e.name, "where": e.where or "", "impl": e})
     return kb
+
+
+def effects_of(kb):
+    """The Effects of an effect net's leaf frames, in the order they were made."""
+    return [f.get("impl") for f in kb if f.get("impl") is not None]
 
 
 def response_of(beam, n_modes, positions, *, theory="euler", n_elements=40):
@@ -221,7 +319,7 @@ class FitResult:
                 "parameters": self.parameters, "location": self.location, "J": self.train}
 
 
-def _from_unit(effect, bounds, u):
+def from_unit(effect, bounds, u):
     out = []
     for (lo, hi), lg, x in zip(bounds, effect.log, np.clip(u, 0.0, 1.0), strict=True):
         out.append(math.exp(math.log(lo) + x * (math.log(hi) - math.log(lo))) if lg
@@ -247,13 +345,13 @@ def fit_effect(effect, beam, gap, *, n_modes, positions, n_elements=30, scan=13)
     """
     if not effect.applicable(beam):
         raise ValueError(f"{effect.label} does not apply to a {beam.left}-{beam.right} beam")
-    bounds = effect.bounds(beam)
+    bounds = effect.checked_bounds(beam)
     cache = {}
 
     def J(u):
         key = tuple(np.round(np.atleast_1d(u), 10))
         if key not in cache:
-            values = _from_unit(effect, bounds, np.atleast_1d(u))
+            values = from_unit(effect, bounds, np.atleast_1d(u))
             try:
                 md = response_of(effect.apply(beam, values), n_modes, positions,
                                  theory=effect.theory, n_elements=n_elements)
@@ -274,7 +372,7 @@ def fit_effect(effect, beam, gap, *, n_modes, positions, n_elements=30, scan=13)
                                                         grid[min(i + 1, scan - 1)]),
                               method="bounded", options={"xatol": 1e-4})
         u = [res.x] if res.fun <= vals[i] else [grid[i]]
-        values, best = _from_unit(effect, bounds, u), min(res.fun, vals[i])
+        values, best = from_unit(effect, bounds, u), min(res.fun, vals[i])
     else:
         candidates = []
         rest = [0.0] * (k - 2)  # further parameters start at their lower bounds
@@ -289,6 +387,6 @@ def fit_effect(effect, beam, gap, *, n_modes, positions, n_elements=30, scan=13)
                            options={"xatol": 1e-4, "fatol": 1e-6, "maxiter": 200})
             polished.append((res.fun, res.x))
         best, u = min(polished, key=lambda c: c[0])
-        values = _from_unit(effect, bounds, u)
+        values = from_unit(effect, bounds, u)
     best = math.inf if best >= UNREACHABLE else float(best)
     return FitResult(effect, list(values), best, effect.apply(beam, values))

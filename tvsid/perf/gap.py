@@ -1,18 +1,21 @@
-"""The gap diagnosis: its time against the number of modes and of candidate effects.
+"""The gap diagnosis: its time, singles and pairs, against the earlier fitting path.
 
-The measurement: the paper's cantilever with a 0.1 kg tip mass, exact transfer-matrix
-modes at 11 sensors with 0.5% / 3% noise.  The baseline, measured beside it in the same
-run, is one response of the nominal model (what one candidate evaluation costs), so the
-ratio reads as "the diagnosis costs this many model evaluations".  No target was set.
+The measurements: the paper's cantilever (a) with a 0.1 kg tip mass, (b) with a root spring
+and a 0.06 kg tip mass (no single effect explains it, so the pairs are fitted), exact
+transfer-matrix modes at 11 sensors with 0.5% / 3% noise, stated.  Each is diagnosed with
+the whole library by the default engine ("lsq": FE responses, bounded least squares with
+eigen-sensitivity Jacobians, from a scan) and, beside it in the same process, by the
+earlier path ("scan": closed forms where they exist, Brent and Nelder-Mead scans and
+finite-difference Jacobians), so the ratio is the speed-up on this machine, whatever its
+load.  The issue's targets: 0.5 s for the singles of a 6-mode case, 3 s with the pairs.
 
-    python benchmarks/gap_bench.py [--json]
+    python -m tvsid.perf.gap [--json]
 """
 
 
 import numpy as np
 
 from gap import diagnose
-from gap.effects import response_of
 from models.beam import Beam
 from models.modal import corrupt
 from models.space import PAPER_BEAM
@@ -20,37 +23,46 @@ from models.transfer import transfer_modal_data
 
 from ._timing import best_time, cli
 
-CANDIDATES = {1: ["added_mass"], 3: ["added_mass", "stiffness_scale", "local_stiffness_loss"],
-              7: None}  # None: the whole library (six effects, a support at either end)
+TARGETS = {"singles": 0.5, "pairs": 3.0}  # s, one 6-mode case (the gap issue)
 
 
-def problem(n_modes, seed=0):
+def problem(n_modes, seed=0, pair=False):
     nominal = Beam(**PAPER_BEAM)
     x = np.linspace(0, nominal.length, 11)
-    truth = nominal.with_mass(nominal.length, 0.1)
+    truth = nominal.with_mass(nominal.length, 0.06 if pair else 0.1)
+    if pair:  # a root spring of 20 EI/L: clamped made pinned on a rotational spring
+        truth = truth.with_ends("pinned", "free").with_spring(
+            0.0, rotational=20 * nominal.EI / nominal.length)
     md = corrupt(transfer_modal_data(truth, n_modes, x), 0.5, shape_percent=3, seed=seed)
     return nominal, md, x
 
 
-def run(modes=(4, 6, 8), candidates=(1, 3, 7), repeat=1):
+def run(modes=(4, 6, 8), repeat=1):
     rows = []
-    for n in modes:
-        nominal, md, x = problem(n)
-        _, t_one = best_time(lambda: response_of(nominal, n + 2, x, n_elements=30), 5)  # noqa: B023
-        for k in candidates if n == 6 else (7,):
-            d, t = best_time(lambda: diagnose(nominal, md, noise_freq=0.005, noise_shape=0.03,  # noqa: B023
-                                              effects=CANDIDATES[k]), repeat)  # noqa: B023
-            rows.append({"modes": n, "candidates": k, "diagnosis_s": t,
-                         "one_evaluation_s": t_one, "ratio": t / t_one, "effect": d.effect})
-    return {"target": None, "rows": rows}
+    for kind in ("singles", "pairs"):
+        for n in modes if kind == "singles" else (6,):
+            nominal, md, _ = problem(n, pair=kind == "pairs")
+            row = {"case": kind, "modes": n}
+            for engine in ("lsq", "scan"):
+                d, t = best_time(lambda: diagnose(nominal, md, noise_freq=0.005,  # noqa: B023
+                                                  noise_shape=0.03, engine=engine,  # noqa: B023
+                                                  pairs=kind == "pairs"), repeat)  # noqa: B023
+                row[f"{engine}_s"], row[f"{engine}_effect"] = t, d.effect
+            row["speedup"] = row["scan_s"] / row["lsq_s"]
+            row["target_s"] = TARGETS[kind] if n == 6 else None
+            rows.append(row)
+    six = [r for r in rows if r["modes"] == 6]
+    return {"targets": TARGETS, "rows": rows,
+            "met": all(r["lsq_s"] <= r["target_s"] for r in six)}
 
 
 def format_result(result):
-    out = [f"{'modes':>5} {'candidates':>10} {'diagnosis s':>12} {'one model s':>12} "
-           f"{'ratio':>7}  effect"]
+    out = [f"{'case':<8} {'modes':>5} {'lsq s':>7} {'scan s':>7} {'speed-up':>8}  "
+           f"{'target':>6}  effect (lsq / scan)"]
     for r in result["rows"]:
-        out.append(f"{r['modes']:>5} {r['candidates']:>10} {r['diagnosis_s']:>12.3f} "
-                   f"{r['one_evaluation_s']:>12.5f} {r['ratio']:>7.0f}  {r['effect']}")
+        target = "" if r["target_s"] is None else f"{r['target_s']:g} s"
+        out.append(f"{r['case']:<8} {r['modes']:>5} {r['lsq_s']:>7.2f} {r['scan_s']:>7.2f} "
+                   f"{r['speedup']:>8.1f}  {target:>6}  {r['lsq_effect']} / {r['scan_effect']}")
     return "\n".join(out)
 
 

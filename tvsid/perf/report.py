@@ -83,10 +83,10 @@ def run_report(parts=PARTS, progress=None, workers=2):
         scaling["paramid"] = pa
     if "gap" in parts:
         ga = timed("gap", gap.run)
-        full = [r for r in ga["rows"] if r["modes"] == 6 and r["candidates"] == 7][0]
-        table.append(_row("gap", "diagnosis, 6 modes, all 7 candidates", full["diagnosis_s"],
-                          "s", "one model response (evaluations' worth)",
-                          full["one_evaluation_s"]))
+        for r in [r for r in ga["rows"] if r["modes"] == 6]:
+            table.append(_row("gap", f"diagnosis, 6 modes, whole library, {r['case']}",
+                              r["lsq_s"], "s", "the earlier path (engine='scan')", r["scan_s"],
+                              f"<= {r['target_s']:g} s", r["lsq_s"] <= r["target_s"]))
         scaling["gap"] = ga
     if "distributed" in parts:
         from . import distributed
