@@ -7,10 +7,11 @@ identification (:mod:`search.stats`): each one's chi-square over every mode in t
 measurement's noise (the file's, stated, or estimated from the best-fitting candidate),
 its p-value, and BIC probabilities over all candidates.  ``none`` when the nominal model
 passes at significance ``alpha``; otherwise the most probable candidate that passes; when
-no single effect passes, pairs are fitted with all their parameters free together
-(started from the sequential fit and from the localization); ``unexplained`` when none
-passes.  With the noise estimated, the candidate it was read from is tested on its
-held-out modes against its training modes (an F test, free of the noise level).  With
+no single effect passes (or the noise is estimated: a noise read off the best single
+would absorb a second effect), pairs are fitted with all their parameters free together
+(started from the singles' fits and from the localization); ``unexplained`` when none
+passes.  With the noise estimated, an effect must also predict its held-out modes (Chow's
+predictive F test, free of the noise level).  With
 fewer than three modes nothing is held out: the evidence alone decides, and the report
 says so.  Candidates the data cannot tell apart (frequency-only data: a tip mass and a
 root spring) are listed as ``equivalent``, with their probabilities.
@@ -527,7 +528,11 @@ def diagnose(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=No
     verdict = judge(list(stats.values()), measured, noise, alpha=alpha)
     passing = [m for m in stats if _passes(verdict, m, problem, trained, stats)]
     paired = []
-    if pairs and "none" not in passing and not [m for m in passing if m != "none"]:
+    # pairs when no single passes -- and, the noise estimated, whenever the nominal fails:
+    # a noise read off the best single would absorb a second effect (a root spring beside
+    # a tip mass put the estimate at 15% for a 0.5% measurement)
+    if pairs and "none" not in passing and (
+            noise.estimated or not [m for m in passing if m != "none"]):
         paired = fit_pairs(nominal, problem, singles, candidates, seeds=seeds)
         for c in paired:
             stats[c.name] = _stat(nominal, problem, c)

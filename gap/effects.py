@@ -157,8 +157,10 @@ def _at(apply, positions, beam, values):
 def _end_effect(beam, side):
     """How a spring enters at an end: the end's new condition and which spring."""
     kind = getattr(beam, side)
+    # a sliding end holds its slope: its flexibility is a rotational spring (it was a
+    # translational one, which is a free end's spring, not a guided end's)
     return {"clamped": ("pinned", "rotational"), "pinned": ("free", "translational"),
-            "free": ("free", "translational"), "sliding": ("free", "translational")}.get(kind)
+            "free": ("free", "translational"), "sliding": ("free", "rotational")}.get(kind)
 
 
 def _support(side):
