@@ -25,7 +25,7 @@ from models.transfer import transfer_modal_data
 
 from .diagnose import NONE_LEVEL, diagnose
 
-__all__ = ["BenchCase", "cases", "run_bench", "summarize"]
+__all__ = ["BenchCase", "cases", "run_bench", "summarize", "tapered"]
 
 NOISE_FREQ, NOISE_SHAPE = 0.005, 0.03  # the stated noise: 0.5% on f, 3% on shapes
 N_MODES, N_SENSORS = 6, 11
@@ -47,7 +47,7 @@ class BenchCase:
     physics: str  # transfer | continuum | timoshenko
 
 
-def _tapered(beam, ratio=0.6, pieces=10):
+def tapered(beam, ratio=0.6, pieces=10):
     """A linear taper of the height from (1 + t) h to (1 - t) h, as stepped segments."""
     b, t = beam, (1 - ratio) / (1 + ratio)
     for k in range(pieces):
@@ -110,7 +110,7 @@ def cases():
             nominal=deep)
         for seed in range(2):
             add(f"no effect (control {seed + 1})", "none", None, nom)
-        add("tapered beam (not in the library)", "unexplained", None, _tapered(nom))
+        add("tapered beam (not in the library)", "unexplained", None, tapered(nom))
     return out
 
 

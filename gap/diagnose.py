@@ -28,7 +28,7 @@ from scipy import stats as _st
 
 from models.beam import assemble, fe_modal_data
 from models.sensitivity import modal_sensitivities
-from search.stats import ALPHA, judge, noise_of
+from search.stats import ALPHA, EQUIVALENT_ODDS, judge, noise_of
 from search.stats import fit as stats_fit
 
 from .effects import (
@@ -312,7 +312,8 @@ def fit_candidates(nominal, problem, candidates, executor=None, seeds=()):
 
 
 def fit_pairs(nominal, problem, singles, candidates, *, firsts=3, seeds=()):
-    """Each of the best ``firsts`` singles grown by a second effect, both effects'
+    """Each of the best ``firsts`` singles grown by a second effect (any: a root spring
+    alone ranks near the bottom beside a tip mass), both effects'
     parameters fitted together (bounded least squares on the training modes) from the two
     singles' own fits (the "scan" engine: the second fitted on top of the first) and from
     ``seeds``, a position from the localization for the located parameters."""
@@ -464,6 +465,13 @@ def _passes(verdict, name, problem, trained, stats):
     return bool(_st.f.sf(F, dof_h, dof_t) >= verdict.alpha)
 
 
+def _train_rss(f, noise, problem):
+    """The training modes' share of a fit's chi-square in ``noise``."""
+    r, _ = f.weighted(noise, problem.measured)
+    rows = _rows(f, problem.train)
+    return float(r[rows] @ r[rows])
+
+
 def _rows(f, modes):
     n = f.e_f.size
     rows = np.zeros(n, bool)
@@ -535,8 +543,13 @@ def diagnose(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=No
             noise.estimated or not [m for m in passing if m != "none"]):
         paired = fit_pairs(nominal, problem, singles, candidates, seeds=seeds)
         for c in paired:
-            stats[c.name] = _stat(nominal, problem, c)
-            trained[c.name] = _stat(nominal, problem, c, refit=False)
+            trained[c.name] = t = _stat(nominal, problem, c, refit=False)
+            # the noise known, a pair whose training residuals alone exceed the critical
+            # chi-square of every mode cannot pass however it is refitted (the refit's
+            # chi-square is at least the training minimum): judged at its training fit
+            hopeless = noise.known(measured) and _train_rss(t, noise, problem) > \
+                _st.chi2.isf(alpha, max(t.dof, 1))
+            stats[c.name] = t if hopeless else _stat(nominal, problem, c)
             by_name[c.name] = c
         verdict = judge(list(stats.values()), measured, noise, alpha=alpha)
         passing = [m for m in stats if _passes(verdict, m, problem, trained, stats)]
@@ -579,12 +592,20 @@ def _report(nominal, problem, found, verdict, passing, by_name):
         chosen, effect = "none", "none"
     else:
         ok = [m for m in passing if m != "none"]
-        chosen = max(ok, key=verdict.probabilities.get) if ok else max(
-            (m for m in verdict.fits if m != "none"), key=verdict.probabilities.get)
+        P = verdict.probabilities
+        chosen = max(ok, key=P.get) if ok else max(
+            (m for m in verdict.fits if m != "none"), key=P.get)
+        if ok:  # among those the data cannot tell from the most probable: the simplest
+            # (a shear deformation paired with a slender beam's effect costs no parameter
+            # and changes its fit by round-off)
+            top = chosen
+            chosen = min((m for m in ok if P[m] * EQUIVALENT_ODDS >= P[top]),
+                         key=lambda m: (m.count("+"), verdict.fits[m].k, -P[m]))
         effect = _name(chosen) if ok else "unexplained"
     explained = effect not in ("none", "unexplained")
+    best = max(verdict.probabilities.values())
     equivalent = [m for m in passing if m != chosen and verdict.probabilities[m]
-                  * 10 >= verdict.probabilities[chosen]] if effect != "unexplained" else []
+                  * EQUIVALENT_ODDS >= best] if effect != "unexplained" else []
     if chosen == "none":
         return Diagnosis(**common, effect="none", location=None, parameters={},
                          gap_after={"train": before[0], "heldout": before[1]},

@@ -45,7 +45,7 @@ from models.continuum import plane_stress_modal_data
 from models.modal import corrupt
 from models.transfer import transfer_modal_data
 
-from .bench import _tapered
+from .bench import tapered
 from .diagnose import diagnose
 
 __all__ = ["Case", "cases", "format_independent", "run_independent"]
@@ -185,7 +185,7 @@ def cases(n=44, seed=0):
         elif family == "taper":
             ends = [("clamped", "free"), ("pinned", "pinned")][i % 2]
             mat, nom = _beam(rng, *ends)
-            truth = _tapered(nom, ratio=float(rng.uniform(0.5, 0.7)))
+            truth = tapered(nom, ratio=float(rng.uniform(0.5, 0.7)))
             label, expected = f"{mat} tapered beam", "unexplained"
             differs = "a taper: outside the library"
         else:

@@ -233,6 +233,8 @@ class Fit:
         if not self.k:
             return {}
         _, Jw = self.weighted(noise, measured)
+        if not np.all(np.isfinite(Jw)):  # a fit only scored (no Jacobian): unknown
+            return dict.fromkeys(self.values)
         cov = np.linalg.pinv(Jw.T @ Jw)
         out = {}
         for i, name in enumerate(self.values):

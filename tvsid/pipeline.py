@@ -223,7 +223,9 @@ def identify(measured, space="beam", *, strategy="best-first", threshold=DEFAULT
     the file's, the stated ``noise_freq`` / ``noise_shape``, else estimated; see
     :func:`identify_model`); when the structure lies outside the space (the answer's fit
     fails at significance ``alpha``) the gap between the best model and the data is
-    diagnosed (:func:`gap.diagnose`, with that noise) and, when an effect explains it, the
+    diagnosed (:func:`gap.diagnose`, with that noise; with a noise estimated off the answer
+    itself, which leaves its fit untested, the diagnosis estimates it afresh from its
+    candidates, the model as it is among them) and, when an effect explains it, the
     model is grown by that effect; its FE matrices are the a priori model of the
     parameter ID.  Returns an :class:`Identification`; frequency-only data gives the model
     alone (no matrices can be identified without shapes: ``estimate`` None).
@@ -233,20 +235,23 @@ def identify(measured, space="beam", *, strategy="best-first", threshold=DEFAULT
                            kind=kind, alpha=alpha, noise_freq=noise_freq,
                            noise_shape=noise_shape, noise=noise, previous=previous, kb=kb,
                            executor=executor)
-    if model.noise is not None:  # the judgement's noise, estimated or not, for the gap
+    # the noise read off the answer's own residual leaves its fit untested (a structure
+    # outside the space is absorbed into the estimate); the gap diagnosis then estimates
+    # the noise afresh from the best of its candidates -- "none" the model as it is -- so
+    # the same judgement says whether the space lacks an effect
+    untested = kind == "chi2" and model.judgement is not None and \
+        model.judgement.estimated_here and noise is None
+    if not untested and model.noise is not None:  # the judgement's noise, for the gap
         noise_freq = model.noise["freq"] or noise_freq
         noise_shape = model.noise["shape"] or noise_shape
-    noise_freq = DIAGNOSIS_NOISE[0] if noise_freq is None else noise_freq
-    noise_shape = DIAGNOSIS_NOISE[1] if noise_shape is None else noise_shape
+    if not untested:
+        noise_freq = DIAGNOSIS_NOISE[0] if noise_freq is None else noise_freq
+        noise_shape = DIAGNOSIS_NOISE[1] if noise_shape is None else noise_shape
     beam = apriori_beam(model.frame, model.added_mass)
     if measured.shapes is None or measured.positions is None:
         return Identification.of(model, None, beam, None)
     gap = None
-    # the noise read off the answer's own residual leaves its fit untested; the gap
-    # diagnosis (which estimates the noise from the best of its candidates) would test it
-    # (left for the gap issue: it runs the whole library's fits, seconds per
-    # identification, on every estimated-noise identification)
-    if diagnose_gap and not model.exact and measured.n_modes >= 3:
+    if diagnose_gap and (untested or not model.exact) and measured.n_modes >= 3:
         gap = diagnose(beam, measured, noise_freq=noise_freq, noise_shape=noise_shape,
                        alpha=alpha, executor=executor)
         if gap.beam is not None:

@@ -4,22 +4,13 @@ import numpy as np
 import pytest
 
 from gap import EFFECTS, DiagnosisError, Effect, diagnose, effect_space
+from gap.bench import tapered  # the height falling linearly, in steps
 from models.beam import Beam
 from models.modal import corrupt
 from models.transfer import transfer_modal_data
 
 NOMINAL = Beam(1.2, 0.019, 0.0048, 69e9, 2710, poisson_ratio=0.33)
 X = np.linspace(0, 1.2, 11)
-
-
-def tapered(beam, ratio, pieces):
-    """Height falling linearly from (1 + t) h to (1 - t) h along the beam, in steps."""
-    b, t = beam, (1 - ratio) / (1 + ratio)
-    for k in range(pieces):
-        s = 1 + t - 2 * t * (k + 0.5) / pieces
-        b = b.with_segment(k / pieces * beam.length, (k + 1) / pieces * beam.length,
-                           stiffness_factor=s**3, mass_factor=s)
-    return b
 
 
 # the user's candidate: six steps, its ratio fitted between 0.3 and 1

@@ -104,3 +104,28 @@ def test_demo_timeline_matches_the_scenario(tmp_path):
     clspring = result["timeline"][-1]
     assert not clspring["exact"] and clspring["gap"]["effect"] == "support_flexibility"
     assert (tmp_path / "timeline.png").stat().st_size > 10_000
+
+
+def test_identify_at_unstated_noise_closes_the_loop():
+    # a noise read off the answer itself leaves its fit untested: the diagnosis estimates
+    # it afresh from its own candidates (the model as it is among them).  Truths: exact
+    # transfer matrices with drawn values, 0.5% / 3% normal noise, nothing stated
+    from models.beam import Beam
+    from models.space import PAPER_BEAM
+
+    nominal = Beam(**PAPER_BEAM)
+    x = np.linspace(0, nominal.length, 9)
+    x[1:-1] += np.random.default_rng(0).uniform(-0.02, 0.02, 7)
+    root = nominal.with_ends("pinned", "free").with_spring(
+        0.0, rotational=7.3 * nominal.EI / nominal.length)  # outside the space
+    tip = nominal.with_mass(nominal.length, 0.137)  # inside it
+    out = {}
+    for name, truth in (("root", root), ("tip", tip)):
+        md = corrupt(transfer_modal_data(truth, 6, x), 0.5, shape_percent=3, seed=3,
+                     distribution="normal")
+        out[name] = identify(md)
+    root_gap = out["root"].gap
+    assert root_gap.effect == "support_flexibility" and root_gap.parameters["end"] == "left"
+    k = root_gap.parameters["stiffness (N/m or N m/rad)"]
+    assert k == pytest.approx(7.3 * nominal.EI / nominal.length, rel=0.15)
+    assert out["tip"].model == "cantilever_tip_mass" and out["tip"].gap.effect == "none"
