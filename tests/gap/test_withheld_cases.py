@@ -104,3 +104,21 @@ def test_the_independent_suite_covers_every_family_off_the_candidates_forms():
             assert hidden(c, exact)  # nothing to show
     crack = next(c for c in suite if c.family == "crack")
     assert crack.truth.segments[0].end - crack.truth.segments[0].start < 0.02 * crack.nominal.length
+
+
+def test_accelerometers_of_unequal_mass_are_sensor_mass_loading():
+    # a light free-free aluminium strip carrying its nine accelerometers (4-6 g each with
+    # cable: unequal, where the candidate's are alike), at 0.5% / 3% stated noise
+    b = Beam(length=0.6, width=0.025, height=0.003, youngs_modulus=69e9, density=2700.0,
+             left="free", right="free")
+    x = np.linspace(0, b.length, 9)
+    x[1:-1] += np.random.default_rng(1).uniform(-0.02, 0.02, 7) * b.length
+    masses = np.random.default_rng(2).uniform(0.004, 0.006, x.size)
+    truth = b
+    for xi, m in zip(x, masses, strict=True):
+        truth = truth.with_mass(float(xi), float(m))
+    md = corrupt(transfer_modal_data(truth, 6, x), 0.5, shape_percent=3, seed=3,
+                 distribution="normal")
+    d = diagnose(b, md, noise_freq=0.005, noise_shape=0.03)
+    assert d.effect == "sensor_mass"
+    assert d.parameters["mass per sensor (kg)"] == pytest.approx(masses.mean(), rel=0.15)
