@@ -17,6 +17,7 @@ __all__ = [
     "ModalDataError",
     "comac",
     "corrupt",
+    "elastic",
     "mac",
     "modal_analysis",
     "normalize_shapes",
@@ -212,11 +213,25 @@ class ModalData:
         return out
 
 
+def elastic(lam, K, M, rigid_tol_hz=1e-2):
+    """Which eigenvalues ``lam`` of (K, M) are elastic modes: above ``rigid_tol_hz`` and
+    above the round-off of the largest, ``1e3 eps lambda_max`` (estimated by the largest
+    diagonal ratio): a stiff free-free bar's rigid-body modes came out at 0.013 Hz, above
+    the 0.01 Hz that suffices for slender beams, and were taken for two equal modes."""
+    lam = np.asarray(lam, dtype=float)
+    d_m = np.diag(M)
+    ratio = np.diag(K)[d_m > 0] / d_m[d_m > 0]
+    roundoff = 1e3 * np.finfo(float).eps * (float(ratio.max()) if ratio.size else 0.0)
+    f = np.sqrt(np.clip(lam, 0.0, None)) / (2 * np.pi)
+    return (f > rigid_tol_hz) & (lam > roundoff)
+
+
 def modal_analysis(K, M, n_modes=None, *, skip_rigid=True, rigid_tol_hz=1e-2):
     """Natural frequencies (Hz) and mass-normalised modes of (K, M) by scipy.linalg.eigh.
 
-    Rigid-body modes (below ``rigid_tol_hz``; round-off puts them near 1e-3 Hz, not at 0)
-    are dropped when ``skip_rigid``.
+    Rigid-body modes (below ``rigid_tol_hz``, or within the round-off of the largest
+    eigenvalue: round-off puts them near 1e-3 Hz, not at 0) are dropped when
+    ``skip_rigid`` (:func:`elastic`).
 
     >>> f, phi = modal_analysis(np.array([[200.0, -100.0], [-100.0, 100.0]]), np.eye(2))
     >>> np.round(f, 4)
@@ -231,7 +246,7 @@ def modal_analysis(K, M, n_modes=None, *, skip_rigid=True, rigid_tol_hz=1e-2):
                          f"compression beyond the buckling load, or a negative stiffness")
     f = np.sqrt(np.clip(lam, 0.0, None)) / (2 * np.pi)
     if skip_rigid:
-        keep = f > rigid_tol_hz
+        keep = elastic(lam, K, M, rigid_tol_hz)
         f, phi = f[keep], phi[:, keep]
     if n_modes is not None:
         f, phi = f[:n_modes], phi[:, :n_modes]

@@ -25,7 +25,7 @@ import numpy as np
 import scipy.linalg
 
 from .beam import assemble, fe_modal_data
-from .modal import ModalData
+from .modal import ModalData, elastic
 
 __all__ = ["modal_sensitivities"]
 
@@ -56,7 +56,7 @@ def modal_sensitivities(make_beam, values, n_modes, positions, *, bounds, logs=N
         raise ValueError(f"K is not positive semi-definite (eigenvalue {lam[0]:.4g}): an axial "
                          f"compression beyond the buckling load, or a negative stiffness")
     f_all = np.sqrt(np.clip(lam, 0.0, None)) / (2 * math.pi)
-    sel = np.flatnonzero(f_all > RIGID_HZ)[:n_modes]
+    sel = np.flatnonzero(elastic(lam, fe.K, fe.M, RIGID_HZ))[:n_modes]
     T = fe.interpolation(positions)
     U = T @ phi[:, sel]
     peak_at = np.argmax(abs(U), axis=0)

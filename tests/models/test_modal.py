@@ -98,3 +98,17 @@ def test_spring_mass_spaces_of_figs_2_3_5b_and_a1():
     assert w2 == pytest.approx({"a1_one_spring_m1": 100.0, "a1_one_spring_m4": 50.0,
                                 "a1_two_springs_m4": 100.0, "a1_two_springs_w150": 150.0})
     assert (a1["a1_one_spring"].get("sum_k"), a1["a1_two_springs"].get("sum_k")) == (100.0, 200.0)
+
+
+def test_a_stiff_free_free_bars_rigid_modes_are_not_taken_for_elastic_ones():
+    # 1 m of 4 cm square aluminium: round-off put its two rigid-body modes at 0.013 Hz,
+    # above the 0.01 Hz floor, where they were two "equal modes" and the gap bench crashed
+    from models.beam import Beam, assemble, fe_modal_data
+
+    bar = Beam(length=1.0, width=0.04, height=0.04, youngs_modulus=70e9, density=2700.0,
+               poisson_ratio=0.33, left="free", right="free").with_segment(
+        0.1972193754884979, 0.28971741310490373, stiffness_factor=0.570882592139059)
+    md = fe_modal_data(assemble(bar, 30), 4, [0.0, 0.5, 1.0])
+    # the first free-free bending mode: (4.730^2 / 2 pi) sqrt(EI / m) / L^2 ~ 207 Hz
+    # (Blevins, Formulas for Natural Frequency, Table 8-1), a little lower for the loss
+    assert 180 < md.frequencies_hz[0] < 210
