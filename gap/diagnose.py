@@ -588,6 +588,7 @@ def _report(nominal, problem, found, verdict, passing, by_name):
                 "probability": verdict.probabilities[k], "p_value": verdict.p_value[k],
                 "passes": k in passing} for k in by_name]
     ranking.sort(key=lambda r: -r["probability"])
+    top = "none"
     if "none" in passing:
         chosen, effect = "none", "none"
     else:
@@ -603,9 +604,10 @@ def _report(nominal, problem, found, verdict, passing, by_name):
                          key=lambda m: (m.count("+"), verdict.fits[m].k, -P[m]))
         effect = _name(chosen) if ok else "unexplained"
     explained = effect not in ("none", "unexplained")
-    best = max(verdict.probabilities.values())
+    # the passing candidates the data cannot tell from the most probable passing one
+    ref = verdict.probabilities[top]
     equivalent = [m for m in passing if m != chosen and verdict.probabilities[m]
-                  * EQUIVALENT_ODDS >= best] if effect != "unexplained" else []
+                  * EQUIVALENT_ODDS >= ref] if effect != "unexplained" else []
     if chosen == "none":
         return Diagnosis(**common, effect="none", location=None, parameters={},
                          gap_after={"train": before[0], "heldout": before[1]},
