@@ -478,13 +478,13 @@ def assemble(beam, n_elements=40, *, theory="euler", lumped=False, nodes=None):
     # the pieces, for parametrised identification: per element (DOFs among the free ones,
     # stiffness and mass blocks with the element's own factors) and per attachment (the
     # rows giving w and theta at its position)
-    elements = _pieces(ke, me, which, tuple(free), lengths.size)
+    elements = _Pieces(ke, me, which, tuple(free), lengths.size)
     attachments = [(a, n_w[free], n_t[free]) for a, n_w, n_t in rows_of_attachments]
     return FEModel(beam, nodes, M[np.ix_(free, free)], K[np.ix_(free, free)], free, theory,
                    lumped, {"elements": elements, "attachments": attachments})
 
 
-class _pieces(Sequence):  # noqa: N801 - reads as the function it stands in for
+class _Pieces(Sequence):
     """The per-element pieces of an assembly, built when first read (a fit's thousand
     assemblies never read them)."""
 
