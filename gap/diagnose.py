@@ -11,7 +11,10 @@ no single effect passes (or the noise is estimated: a noise read off the best si
 would absorb a second effect), pairs are fitted with all their parameters free together
 (started from the singles' fits and from the localization); ``unexplained`` when none
 passes.  With the noise estimated, an effect must also predict its held-out modes (Chow's
-predictive F test, free of the noise level).  With
+predictive F test, free of the noise level) and its shapes must pass the lack-of-fit test
+against their pure error (the measured shapes' residual from the nominal model's modes);
+frequencies more precise than shapes get a level of their own, and the fits are then
+redone in those weights.  With
 fewer than three modes nothing is held out: the evidence alone decides, and the report
 says so.  Candidates the data cannot tell apart (frequency-only data: a tip mass and a
 root spring) are listed as ``equivalent``, with their probabilities.
@@ -21,14 +24,14 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy import stats as _st
 
 from models.beam import assemble, fe_modal_data
 from models.sensitivity import modal_sensitivities
-from search.stats import ALPHA, EQUIVALENT_ODDS, judge, noise_of
+from search.stats import ALPHA, EQUIVALENT_ODDS, judge, lack_of_fit, noise_of
 from search.stats import fit as stats_fit
 
 from .effects import (
@@ -40,7 +43,7 @@ from .effects import (
     from_unit,
     response_of,
 )
-from .localize import gap_terms, residual_forces, strain_energy_change
+from .localize import gap_terms, pure_shape_error, residual_forces, strain_energy_change
 
 __all__ = ["NONE_LEVEL", "Diagnosis", "DiagnosisError", "Scored", "diagnose",
            "fit_candidates", "fit_pairs", "localize"]
@@ -162,6 +165,11 @@ class _Problem:
     # "scan" (the earlier path: closed forms where they exist, fit_effect's Brent and
     # Nelder-Mead), kept as the benchmark's baseline
     engine: str = "lsq"
+    # the shapes' noise without a candidate, (variance, dof) (localize.pure_shape_error)
+    pure: tuple | None = None
+    # responses by (beam, theory): a fit's end point is scored on the training modes, the
+    # held-out ones and every mode, one solve
+    _responses: dict = field(default_factory=dict, repr=False, compare=False)
 
     def gap(self, md, modes):
         return _gap(self.measured, md, modes, self.noise_freq, self.noise_shape)
@@ -176,7 +184,13 @@ class _Problem:
         # FE throughout: a closed form costs a root search per mode (9 ms for 8 modes
         # against 1.4 ms), and the FE's error (< 1e-4 over six modes) is within the
         # judgement's model-precision floor
-        return fe_modal_data(assemble(beam, self.n_elements, theory=theory), self.n_model, x)
+        key = (beam, theory)
+        if key not in self._responses:
+            if len(self._responses) > 256:
+                self._responses.clear()
+            self._responses[key] = fe_modal_data(assemble(beam, self.n_elements,
+                                                          theory=theory), self.n_model, x)
+        return self._responses[key]
 
     def gap_of(self, beam, theory, modes):
         """The gap of ``beam`` on ``modes``; inf where it has no response (past
@@ -259,12 +273,13 @@ def localize(nominal, problem):
             "strain_energy": strain_energy_change(nominal, measured)}
 
 
-def _train(beam, problem, effect, seeds=()):
+def _train(beam, problem, effect, seeds=(), start=None, scan=True):
     """``effect`` on ``beam`` fitted to the training modes: bounded least squares
     (:func:`search.stats.fit`) from the best two points of a scan (a located effect's
     position at eleven places, the ends included, and at each of ``seeds``, by five
-    levels of its second parameter; any further one at its lower quarter); a
-    :class:`FitResult`."""
+    levels of its second parameter; any further one at its lower quarter) and from
+    ``start`` (values: an earlier fit's, in other weights; ``scan=False``: from it alone);
+    a :class:`FitResult`."""
     bounds = effect.checked_bounds(beam)
     k = len(bounds)
     if effect.located:  # the ends too: a tip mass is the commonest of all
@@ -272,7 +287,10 @@ def _train(beam, problem, effect, seeds=()):
         grid = [[x, v, *[0.15] * (k - 2)] for x in xs for v in (0.1, 0.3, 0.5, 0.7, 0.9)]
     else:
         grid = [[v, *[0.5] * (k - 1)] for v in np.linspace(0.02, 0.98, 9)] if k else [[]]
-    scan = [tuple(from_unit(effect, bounds, u)) for u in grid]
+    scan = [tuple(from_unit(effect, bounds, u)) for u in grid] if scan or start is None \
+        else []
+    if start is not None:
+        scan.insert(0, tuple(np.clip(start, [b[0] for b in bounds], [b[1] for b in bounds])))
 
     def evaluate(values):
         try:
@@ -292,23 +310,53 @@ def _train(beam, problem, effect, seeds=()):
     return FitResult(effect, values, problem.gap_of(out, effect.theory, problem.train), out)
 
 
-def fit_candidates(nominal, problem, candidates, executor=None, seeds=()):
+def fit_candidates(nominal, problem, candidates, executor=None, seeds=(), starts=None):
     """Each candidate effect fitted on the training modes and scored on the held-out
-    ones (through ``executor`` when given; ``seeds``: positions from the localization);
-    a list of :class:`Scored`."""
+    ones (through ``executor`` when given; ``seeds``: positions from the localization;
+    ``starts``: {label: values} of earlier fits to refit from instead); a list of
+    :class:`Scored`."""
     def train_gap(md):
         return problem.gap(md, problem.train)
 
     def fit(effect):
         if problem.engine == "lsq":
-            return _train(nominal, problem, effect, seeds)
+            return _train(nominal, problem, effect, seeds,
+                          None if starts is None else starts.get(effect.label))
         return fit_effect(effect, nominal, train_gap, n_modes=problem.n_model,
                           positions=problem.measured.positions, n_elements=problem.n_elements)
 
-    fits = list(executor.map(fit, candidates)) if executor is not None else \
-        [fit(e) for e in candidates]
+    def run(fn, items):
+        return list(executor.map(fn, items)) if executor is not None else [fn(e) for e in items]
+
+    # an effect that extends another (rotary_mass: added_mass's position and mass, and a
+    # radius) starts where that one ended, its further parameters at their lower quarter,
+    # instead of a scan of its own (the first fit on the lsq engine)
+    parent = {} if problem.engine != "lsq" or starts is not None else {
+        e.label: p for e in candidates for p in candidates
+        if _extends(e, p) and not any(_extends(p, q) for q in candidates)}
+    fits = dict(zip([e.label for e in candidates if e.label not in parent],
+                    run(fit, [e for e in candidates if e.label not in parent]), strict=True))
+
+    def child(effect):
+        bounds = effect.checked_bounds(nominal)
+        k = len(parent[effect.label].parameters)
+        start = list(from_unit(effect, bounds, [0.5] * k + [0.15] * (len(bounds) - k)))
+        start[:k] = fits[parent[effect.label].label].values
+        return _train(nominal, problem, effect, start=start, scan=False)
+
+    fits.update(zip([e.label for e in candidates if e.label in parent],
+                    run(child, [e for e in candidates if e.label in parent]), strict=True))
     return [Scored(r, problem.gap_of(r.beam, r.effect.theory, problem.held), r.effect.name)
-            for r in fits]
+            for r in (fits[e.label] for e in candidates)]
+
+
+def _extends(effect, other):
+    """Whether ``effect``'s parameters are ``other``'s and more, in one family and theory
+    (rotary_mass of added_mass)."""
+    k = len(other.parameters)
+    return (effect is not other and effect.family == other.family and effect.located
+            == other.located and effect.theory == other.theory and 0 < k < len(
+                effect.parameters) and tuple(effect.parameters[:k]) == tuple(other.parameters))
 
 
 def fit_pairs(nominal, problem, singles, candidates, *, firsts=3, seeds=()):
@@ -442,7 +490,13 @@ def _passes(verdict, name, problem, trained, stats):
     training fit to the fit of every mode, per held-out degree of freedom, against the
     training fit's per degree of freedom, an F variate when the candidate is right (Chow
     1960, Econometrica 28(3)).  The candidate the noise was read from has its chi-square
-    by construction and takes Chow's test alone; with nothing held out it takes none."""
+    by construction and takes Chow's test alone; with nothing held out it takes none.
+    The shapes' level estimated, every candidate also takes the lack-of-fit test of its
+    shapes against their pure error (:func:`search.stats.lack_of_fit`): the noise read
+    off the best of candidates that all misfit the shapes would excuse them all."""
+    if verdict.noise.sources["shape"] == "estimated" and lack_of_fit(
+            stats[name], verdict.noise, problem.measured, problem.pure) < verdict.alpha:
+        return False
     test_chow = verdict.noise.estimated and problem.held and name != "none"
     if verdict.estimated_here and verdict.noise.model == name and not test_chow:
         return True
@@ -509,9 +563,10 @@ def diagnose(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=No
     n = measured.n_modes
     noise = noise_of(measured, noise_freq, noise_shape)
     sf, ss = noise.sigmas(measured)  # provisional where unknown: the fits' weights
+    pure = pure_shape_error(nominal, measured) if not noise.known(measured) else None
     problem = _Problem(measured, train, held, float(np.median(sf)),
                        1.0 if ss is None else float(np.median(ss)), n + 2, n_elements, noise,
-                       engine)
+                       engine, pure)
     found = localize(nominal, problem)
     candidates = [e.at_sensors(measured.positions) for e in effects_of(net)
                   if (effects is None or e.name in effects or e.label in effects)
@@ -524,7 +579,29 @@ def diagnose(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=No
             raise DiagnosisError(str(exc)) from None
     rf = found["where"]["position"]
     seeds = [] if rf is None else [rf["x"]]
-    singles = sorted(fit_candidates(nominal, problem, candidates, executor, seeds),
+    out = _fitted(nominal, problem, candidates, seeds, executor, alpha, pairs)
+    full = out[0].noise
+    if noise.pooled and full.shape is not None and full.freq != full.shape:
+        # the levels estimated apart (frequencies more precise than shapes): the fits,
+        # weighted 1:1 while the levels were unknown, are redone from where they ended in
+        # the estimated weights, and the levels estimated again (a crack's local loss fitted
+        # the shapes' noise, its frequencies to 1.3% where 0.4% was measured)
+        guess = replace(noise, guess=(full.freq, full.shape))
+        again = _Problem(measured, train, held, full.freq, full.shape, n + 2, n_elements,
+                         guess, engine, pure)
+        out = _fitted(nominal, again, candidates, seeds, executor, alpha, pairs, out)
+        problem = again
+    verdict, passing, by_name = out
+    return _report(nominal, problem, found, verdict, passing, by_name)
+
+
+def _fitted(nominal, problem, candidates, seeds, executor, alpha, pairs, earlier=None):
+    """The candidates fitted and judged: (verdict, the passing names, {name: Scored});
+    ``earlier`` (a previous call's result): refitted from its fits instead of scans."""
+    noise, measured = problem.noise, problem.measured
+    starts = None if earlier is None else {
+        k: c.fit.values for k, c in earlier[2].items() if c.first is None}
+    singles = sorted(fit_candidates(nominal, problem, candidates, executor, seeds, starts),
                      key=Scored.rank)
     stats = {"none": _nominal_fit(nominal, problem)}
     stats.update({c.fit.effect.label: _stat(nominal, problem, c, seeds=seeds)
@@ -539,9 +616,14 @@ def diagnose(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=No
     # pairs when no single passes -- and, the noise estimated, whenever the nominal fails:
     # a noise read off the best single would absorb a second effect (a root spring beside
     # a tip mass put the estimate at 15% for a 0.5% measurement)
-    if pairs and "none" not in passing and (
+    earlier_pairs = [] if earlier is None else [c for c in earlier[2].values()
+                                                  if c.first is not None]
+    if earlier_pairs:  # refitted from their own fits
+        paired = [_joint(nominal, problem, c, ()) for c in earlier_pairs]
+    elif pairs and "none" not in passing and (
             noise.estimated or not [m for m in passing if m != "none"]):
         paired = fit_pairs(nominal, problem, singles, candidates, seeds=seeds)
+    if paired:
         for c in paired:
             trained[c.name] = t = _stat(nominal, problem, c, refit=False)
             # the noise known, a pair whose training residuals alone exceed the critical
@@ -553,7 +635,7 @@ def diagnose(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=No
             by_name[c.name] = c
         verdict = judge(list(stats.values()), measured, noise, alpha=alpha)
         passing = [m for m in stats if _passes(verdict, m, problem, trained, stats)]
-    return _report(nominal, problem, found, verdict, passing, by_name)
+    return verdict, passing, by_name
 
 
 def _name(label):

@@ -52,8 +52,8 @@ from scipy.optimize import least_squares
 
 from .objectives import _shapes_at, pair
 
-__all__ = ["ALPHA", "Fit", "Judgement", "Noise", "StatsError", "fit", "judge", "noise_of",
-           "residuals"]
+__all__ = ["ALPHA", "Fit", "Judgement", "Noise", "StatsError", "fit", "judge", "lack_of_fit",
+           "noise_of", "residuals"]
 
 ALPHA = 0.01  # the default significance of the goodness-of-fit test
 # the models' own numerical error in a frequency, relative, added in quadrature to every
@@ -63,6 +63,10 @@ ALPHA = 0.01  # the default significance of the goodness-of-fit test
 # discretisation, not the structure
 MODEL_PRECISION = 1e-4
 MISSING = 1.0  # relative residual of a measured mode the model has no partner for
+# least squares stops when a step changes the cost (a chi-square) or the parameters (in
+# their unit box) by less than this, relatively: 1e-5 of a chi-square of 60 is far below
+# any difference the judgement draws, and a position to 1e-5 of the beam below its error
+FTOL = 1e-4
 EQUIVALENT_ODDS = 10.0  # posterior odds below which the data cannot tell two candidates apart
 
 
@@ -86,6 +90,9 @@ class Noise:
     dof: float | None = None
     model: str | None = None
     shape_source: str | None = None  # when the shapes' level came from elsewhere
+    # provisional (frequency, shape) levels weighting the fits while a level is unknown
+    # (an earlier estimate); the judgement still estimates the unknown levels afresh
+    guess: tuple | None = None
 
     @property
     def sources(self):
@@ -112,10 +119,11 @@ class Noise:
         whose weights then depend only on the ratio."""
         n = measured.n_modes
         f_m = measured.frequencies_hz
+        guess_f, guess_s = self.guess or (None, None)
         if self.freq_hz is not None:
             sf = np.asarray(self.freq_hz, dtype=float)[:n] / f_m
         else:
-            level = self.freq if self.freq is not None else (self.shape or 0.01)
+            level = self.freq if self.freq is not None else (guess_f or self.shape or 0.01)
             sf = np.full(n, level)
         sf = np.sqrt(sf**2 + MODEL_PRECISION**2)
         ss = None
@@ -124,7 +132,7 @@ class Noise:
                 ss = np.asarray(self.shape_per_mode, dtype=float)[:n]
             else:
                 level = self.shape if self.shape is not None else (
-                    self.freq if self.freq is not None else float(np.median(sf)))
+                    guess_s or (self.freq if self.freq is not None else float(np.median(sf))))
                 ss = np.full(n, level)
         return sf, ss
 
@@ -374,17 +382,21 @@ def fit(name, evaluate, measured, noise, parameters=(), seeds=(), *, max_nfev=40
     scored = sorted(((float(r_of(u) @ r_of(u)), i, u) for i, u in enumerate(points)),
                     key=lambda t: (t[0], t[1]))
     best_cost, _, best_u = scored[0]
-    tried = []
+    tried, ends = [], []
     for _, _, u in scored:
         if len(tried) == starts:
             break
         if any(np.max(abs(u - t)) < 0.05 for t in tried):
             continue
         tried.append(u)
+        if any(np.max(abs(u - t)) < 0.15 for t in ends):
+            continue  # beside where an earlier start ended (in the unit box): ends there
+
         res = least_squares(r_of, u, bounds=(0.0, 1.0), method="trf", diff_step=1e-4,
-                            x_scale=1.0, max_nfev=max_nfev,
+                            x_scale=1.0, max_nfev=max_nfev, ftol=FTOL, xtol=FTOL,
                             jac="2-point" if sensitivity is None else jac_u)
         c = float(r_of(res.x) @ r_of(res.x))
+        ends.append(np.clip(res.x, 0.0, 1.0))
         if c < best_cost:
             best_cost, best_u = c, np.clip(res.x, 0.0, 1.0)
     theta = to_theta(best_u)
@@ -470,6 +482,9 @@ def estimate_noise(fits, noise, measured):
                          f"or give frequency_std in the file")
     level = math.sqrt(best[0])
     if noise.pooled:
+        two = _two_levels(fits, noise, measured)
+        if two is not None:
+            return two
         split = _split_levels(next(f for f in fits if f.name == best[2]), noise, measured)
         if split is not None:
             return Noise(split[0], split[1], "estimated", dof=float(best[1]), model=best[2])
@@ -480,6 +495,44 @@ def estimate_noise(fits, noise, measured):
                        model=best[2], shape_source=noise.sources["shape"])
     return replace(noise, shape=level, shape_source="estimated", dof=float(best[1]),
                    model=best[2])
+
+
+def _two_levels(fits, noise, measured):
+    """Frequency and shape levels read off the candidate that fits best when each has its
+    own level (the least ``n_f ln s_f^2 + n_s ln s_s^2 + k ln n``, the profile likelihood
+    of two unknown variances with Schwarz's penalty), when its residuals show the
+    frequencies significantly more precise (:func:`_split_levels`); else None.  The
+    smallest pooled variance would pick a candidate that fits the many shape entries a
+    little better and the few frequencies worse: a clamped-clamped beam under tension,
+    its frequencies measured to 0.9% and shapes to 3.9%, read 3.3% off a pair of springs,
+    and ``axial_load`` (0.8% on the frequencies) no longer stood out from ``none``."""
+    if measured.shapes is None:
+        return None
+    rows = []
+    for f in fits:
+        if f.e_s is None:
+            continue
+        lev_f, lev_s = _leverage(f, noise, measured)
+        dof_f = f.e_f.size - lev_f
+        dof_s = f.e_s.size - f.scales - lev_s
+        if dof_f < 1 or dof_s < 1:
+            continue
+        var_f = max(float(f.e_f @ f.e_f) / dof_f, MODEL_PRECISION**2)
+        var_s = max(float(f.e_s.ravel() @ f.e_s.ravel()) / dof_s, MODEL_PRECISION**2)
+        crit = (f.e_f.size * math.log(var_f) + f.e_s.size * math.log(var_s)
+                + f.k * max(math.log(f.n), 2.0))
+        rows.append((crit, f.k, f.name, f, dof_f + dof_s))
+    if not rows:
+        return None
+    # the simplest of those the data cannot tell from the best (odds below 10): a few
+    # frequencies are fitted closer by chance by a candidate with one parameter more
+    low = min(r[0] for r in rows)
+    _, _, _, f, dof = min((r for r in rows if r[0] <= low + 2 * math.log(EQUIVALENT_ODDS)),
+                          key=lambda r: (r[1], r[0]))
+    split = _split_levels(f, noise, measured)
+    if split is None:
+        return None
+    return Noise(split[0], split[1], "estimated", dof=float(dof), model=f.name)
 
 
 def _split_levels(f, noise, measured, significance=0.01, ratio=2.0):
@@ -503,6 +556,21 @@ def _split_levels(f, noise, measured, significance=0.01, ratio=2.0):
     if F < ratio**2 or _st.f.sf(F, dof_s, dof_f) >= significance:
         return None
     return math.sqrt(var_f), math.sqrt(var_s)
+
+
+def lack_of_fit(f, noise, measured, pure):
+    """The lack-of-fit F test of a candidate's shapes: the p-value of their residual
+    variance (per degree of freedom left by its parameters) against the ``pure``
+    ``(variance, dof)`` of the shapes' noise estimated without any candidate (Draper &
+    Smith, Applied Regression Analysis, sec. 2.1); 1 where either has no degree of
+    freedom."""
+    if f.e_s is None or pure is None:
+        return 1.0
+    dof = f.e_s.size - f.scales - _leverage(f, noise, measured)[1]
+    if dof < 1 or pure[1] < 1 or pure[0] <= 0:
+        return 1.0
+    F = float(f.e_s.ravel() @ f.e_s.ravel()) / dof / pure[0]
+    return float(_st.f.sf(F, dof, pure[1]))
 
 
 def _leverage(f, noise, measured):

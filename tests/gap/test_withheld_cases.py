@@ -122,3 +122,43 @@ def test_accelerometers_of_unequal_mass_are_sensor_mass_loading():
     d = diagnose(b, md, noise_freq=0.005, noise_shape=0.03)
     assert d.effect == "sensor_mass"
     assert d.parameters["mass per sensor (kg)"] == pytest.approx(masses.mean(), rel=0.15)
+
+
+def test_the_pure_shape_error_is_the_shapes_noise_or_more_never_less():
+    """The shapes' noise without a candidate (the lack-of-fit test's pure error): an
+    effect's shapes are mixtures of the nominal modes, so their fit by the nominal's modes
+    leaves the noise; a support of another kind leaves more, never less."""
+    from gap.localize import pure_shape_error
+
+    nominal = Beam(length=0.9, **TITANIUM, left="clamped", right="free")
+    inside = nominal.with_mass(0.61, 0.13 * nominal.mass).with_segment(0.2, 0.3, 0.7)
+    outside = nominal.with_ends("free", "free").with_spring(0.0, translational=4e4,
+                                                            rotational=900.0)
+    ratios = {}
+    for name, truth in (("inside", inside), ("outside", outside)):
+        for seed in range(4):
+            var, dof = pure_shape_error(nominal, _measure(truth, 0.5, seed=seed))
+            ratios.setdefault(name, []).append(np.sqrt(var) / 0.03)
+    print({k: np.round(v, 2) for k, v in ratios.items()})
+    assert dof == 6 * (9 - 7)
+    assert all(0.6 < r < 1.5 for r in ratios["inside"])
+    assert all(r > 0.8 for r in ratios["outside"])
+    assert pure_shape_error(nominal, transfer_modal_data(inside, 6, np.linspace(0, 0.9, 7))) \
+        is None  # seven sensors leave no basis beside six modes
+
+
+@pytest.mark.parametrize("index", [9, 17, 21])
+def test_independent_cases_at_unstated_noise(index):
+    """Seeded cases of the independent gap-bench (seed 0) with no noise stated, each a
+    miss before the levels were estimated apart and the shapes tested for lack of fit:
+    a taper (outside the library: its shapes misfitted by every candidate at twice their
+    pure error), a clamped-clamped beam under +0.41 Pcr of tension (frequencies to 0.9%,
+    shapes to 3.9%: one pooled level of 3.3% had hidden the frequencies' misfit), and a
+    control."""
+    from gap.independent import cases, run_case
+
+    case = cases(index + 1, seed=0)[index]
+    row = run_case(case)
+    assert not case.stated and case.family in ("taper", "axial", "control")
+    print(case.label, "->", row["predicted"], row["equivalent"], row["noise"])
+    assert row["right"], (case.label, row["predicted"], row["equivalent"])

@@ -146,3 +146,57 @@ def test_the_study_cases_are_off_the_prototypes():
         assert c.truth.youngs_modulus != proto.youngs_modulus
         if c.mass is not None:
             assert c.mass != KB[c.structure].get("added_mass")
+
+
+def _shaped(rng, rms, size):
+    """Residuals of exactly ``rms``, drawn."""
+    e = rng.standard_normal(size)
+    return e * rms / np.sqrt(np.mean(e * e))
+
+
+def _synthetic(rng, n=6, m=10):
+    shapes = rng.uniform(0.2, 1.0, (m, n)) * rng.choice([-1, 1], (m, n))
+    return ModalData(np.arange(1, n + 1) * 10.0, shapes, np.linspace(0, 1, m))
+
+
+def _fit_of(rng, name, k, rms_f, rms_s, n=6, m=10):
+    from search.stats import Fit
+
+    return Fit(name, {f"p{i}": 1.0 for i in range(k)}, _shaped(rng, rms_f, n),
+               _shaped(rng, rms_s, (m, n)), rng.standard_normal((n + n * m, k)))
+
+
+def test_frequencies_more_precise_than_shapes_get_their_own_level():
+    # frequencies measured to 0.8%, shapes to 3.5%: the right candidate fits both, a pair
+    # fits the 60 shape entries a little closer and the 6 frequencies three times worse.
+    # The smallest pooled variance is the pair's, whose one level (3.2%) would hide a
+    # frequency misfit; each level apart, the right one is read off.
+    rng = np.random.default_rng(7)
+    measured = _synthetic(rng)
+    right = _fit_of(rng, "right", 1, 0.008, 0.035)
+    pair = _fit_of(rng, "pair", 2, 0.024, 0.033)
+    nominal = _fit_of(rng, "none", 0, 0.03, 0.035)
+    got = judge([nominal, right, pair], measured, Noise(None, None, "estimated"))
+    assert got.noise.model == "right" and got.noise.freq != got.noise.shape
+    assert 0.006 < got.noise.freq < 0.011 and 0.03 < got.noise.shape < 0.045
+    assert got.p_value["none"] < 0.01 and got.best == "right"
+    # one level will do when both are alike: no split
+    rng = np.random.default_rng(8)
+    measured = _synthetic(rng)
+    alike = judge([_fit_of(rng, "a", 1, 0.03, 0.03), _fit_of(rng, "b", 1, 0.031, 0.032)],
+                  measured, Noise(None, None, "estimated"))
+    assert alike.noise.freq == alike.noise.shape
+
+
+def test_the_lack_of_fit_test_rejects_shapes_rougher_than_their_pure_error():
+    from search.stats import lack_of_fit
+
+    rng = np.random.default_rng(3)
+    measured = _synthetic(rng)
+    noise = Noise(0.01, 0.037, "estimated")
+    pure = (0.037**2, 20)
+    misfit = _fit_of(rng, "taper", 3, 0.01, 0.074)  # every candidate of a taper: twice
+    fits = _fit_of(rng, "right", 3, 0.01, 0.037)
+    assert lack_of_fit(misfit, noise, measured, pure) < 0.01
+    assert lack_of_fit(fits, noise, measured, pure) > 0.1
+    assert lack_of_fit(fits, noise, measured, None) == 1.0
