@@ -241,21 +241,14 @@ class FEModel:
         return out
 
     def interpolation(self, positions):
-        """Matrix T (n_positions, n_free) with w(x) = T @ q (Hermite cubic shape functions)."""
+        """Matrix T (n_positions, n_free) with w(x) = T @ q (Hermite cubic shape functions;
+        read-only: cached by mesh and positions, which a fit keeps)."""
         positions = np.asarray(positions, dtype=float)
         if positions.size and (positions.min() < -1e-12 or positions.max() > self.beam.length
                                + 1e-12):
             raise ValueError(f"positions must lie on the beam [0, {self.beam.length}] m")
-        T = np.zeros((positions.size, 2 * len(self.nodes)))
-        e = np.clip(np.searchsorted(self.nodes, positions, side="right") - 1, 0,
-                    len(self.nodes) - 2)
-        h = self.nodes[e + 1] - self.nodes[e]
-        xi = np.clip((positions - self.nodes[e]) / h, 0.0, 1.0)
-        cols = np.stack([2 * e, 2 * e + 1, 2 * e + 2, 2 * e + 3], axis=1)
-        vals = np.stack([1 - 3 * xi**2 + 2 * xi**3, h * (xi - 2 * xi**2 + xi**3),
-                         3 * xi**2 - 2 * xi**3, h * (-xi**2 + xi**3)], axis=1)
-        np.put_along_axis(T, cols, vals, axis=1)
-        return T[:, self.free]
+        return _interpolation(np.asarray(self.nodes, dtype=float).tobytes(),
+                              np.asarray(self.free, dtype=np.intp).tobytes(), positions.tobytes())
 
     def element_matrix(self, e, which="K"):
         """Element ``e``'s stiffness (``"K"``) or mass (``"M"``) block in the free DOFs."""
@@ -277,6 +270,23 @@ class FEModel:
         if not hit.size:
             raise ValueError(f"the {kind} DOF at {position} m is constrained")
         return int(hit[0])
+
+
+@functools.lru_cache(maxsize=256)
+def _interpolation(nodes_bytes, free_bytes, positions_bytes):
+    nodes, positions = np.frombuffer(nodes_bytes), np.frombuffer(positions_bytes)
+    free = np.frombuffer(free_bytes, dtype=np.intp)
+    T = np.zeros((positions.size, 2 * len(nodes)))
+    e = np.clip(np.searchsorted(nodes, positions, side="right") - 1, 0, len(nodes) - 2)
+    h = nodes[e + 1] - nodes[e]
+    xi = np.clip((positions - nodes[e]) / h, 0.0, 1.0)
+    cols = np.stack([2 * e, 2 * e + 1, 2 * e + 2, 2 * e + 3], axis=1)
+    vals = np.stack([1 - 3 * xi**2 + 2 * xi**3, h * (xi - 2 * xi**2 + xi**3),
+                     3 * xi**2 - 2 * xi**3, h * (-xi**2 + xi**3)], axis=1)
+    np.put_along_axis(T, cols, vals, axis=1)
+    T = T[:, free]
+    T.flags.writeable = False
+    return T
 
 
 def _element_matrices(h, EI, m, theory, beam, lumped):
@@ -340,23 +350,29 @@ def _shape_rows(nodes, x):
 
 
 def _mesh(beam, n_elements):
-    """Uniform nodes plus a node at every attachment and segment boundary.
+    """Uniform nodes plus a node at every attachment and segment boundary (read-only).
 
     A uniform node closer than 0.3 of an element to such a feature is moved onto it
     rather than kept beside it (an attachment that close to an end gets no node: the end
     stays): a sliver element (0.1 mm in a 3 mm mesh, stiffness
     ~1e7 times its neighbours') drowns the low eigenvalues in round-off (a mass with
     rotary inertia 0.1 mm off a node put the first mode 15% low)."""
-    L = beam.length
+    return _nodes(beam.length, tuple(a.position for a in beam.attachments),
+                  tuple((s.start, s.end) for s in beam.segments), n_elements)
+
+
+@functools.lru_cache(maxsize=1024)
+def _nodes(L, attached, segments, n_elements):
+    """:func:`_mesh` of a beam of length ``L`` with attachments at ``attached`` and
+    ``segments`` (start, end), cached (a fit moves one mass along a fixed mesh)."""
     base = np.linspace(0.0, L, n_elements + 1)
     h = L / n_elements
     # an attachment within 0.3 of an element of an end (which stays) gets no node of its
     # own: it acts inside the end element through the shape functions, where a node of
     # its own would cut a sliver (a tip mass 0.9 mm inside a 33 mm mesh put mode 1 1.2%
     # off, and made the response jump as the mass moved past 0.3 h)
-    inner = [a.position for a in beam.attachments
-             if 0.3 * h <= a.position <= L - 0.3 * h or a.position in (0.0, L)]
-    extra = np.unique(inner + [x for s in beam.segments for x in (s.start, s.end)])
+    inner = [x for x in attached if 0.3 * h <= x <= L - 0.3 * h or x in (0.0, L)]
+    extra = np.unique(inner + [x for s in segments for x in s])
     if extra.size:
         near = np.min(abs(base[:, None] - extra[None, :]), axis=1) < 0.3 * h
         near[[0, -1]] = False  # the ends stay
@@ -367,6 +383,7 @@ def _mesh(beam, n_elements):
     nodes = nodes[keep]
     for x in extra:  # snap near-duplicates onto the requested positions
         nodes[np.argmin(abs(nodes - x))] = x
+    nodes.flags.writeable = False
     return nodes
 
 

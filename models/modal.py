@@ -261,10 +261,12 @@ def mac(a, b):
     >>> float(mac([[1.0], [2.0]], [[2.0], [4.0]])[0, 0])
     1.0
     """
-    a, b = np.atleast_2d(np.asarray(a, dtype=complex)), np.atleast_2d(np.asarray(b, dtype=complex))
+    a, b = np.atleast_2d(np.asarray(a)), np.atleast_2d(np.asarray(b))
+    if not (np.isrealobj(a) and np.isrealobj(b)):  # complex modes: conjugated products
+        a, b = a.astype(complex), b.astype(complex)
     if a.shape[0] != b.shape[0]:
         raise ValueError(f"MAC needs shapes at the same sensors: {a.shape[0]} vs {b.shape[0]}")
-    num = abs(a.conj().T @ b) ** 2
+    num = abs(a.conj().T @ b) ** 2 if np.iscomplexobj(a) else (a.T @ b) ** 2
     den = np.outer(np.sum(abs(a) ** 2, axis=0), np.sum(abs(b) ** 2, axis=0))
     with np.errstate(invalid="ignore", divide="ignore"):
         out = np.where(den > 0, num / np.where(den > 0, den, 1), 0.0)

@@ -40,7 +40,9 @@ def _shapes_at(model, positions):
         return None
     if model.positions is None or positions is None:
         return model.shapes
-    if model.positions.shape == positions.shape and np.allclose(model.positions, positions):
+    if model.positions.shape == positions.shape and (
+            np.array_equal(model.positions, positions)
+            or np.allclose(model.positions, positions)):
         return model.shapes
     return np.column_stack([np.interp(positions, model.positions, model.shapes[:, j])
                             for j in range(model.n_modes)])
