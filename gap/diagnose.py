@@ -185,12 +185,13 @@ class _Problem:
         # against 1.4 ms), and the FE's error (< 1e-4 over six modes) is within the
         # judgement's model-precision floor
         key = (beam, theory)
-        if key not in self._responses:
+        md = self._responses.get(key)
+        if md is None:  # (fits run in threads: no lookup after a store)
+            md = fe_modal_data(assemble(beam, self.n_elements, theory=theory), self.n_model, x)
             if len(self._responses) > 256:
                 self._responses.clear()
-            self._responses[key] = fe_modal_data(assemble(beam, self.n_elements,
-                                                          theory=theory), self.n_model, x)
-        return self._responses[key]
+            self._responses[key] = md
+        return md
 
     def gap_of(self, beam, theory, modes):
         """The gap of ``beam`` on ``modes``; inf where it has no response (past
@@ -519,6 +520,15 @@ def _passes(verdict, name, problem, trained, stats):
     return bool(_st.f.sf(F, dof_h, dof_t) >= verdict.alpha)
 
 
+def _hopeless(trained, problem, alpha):
+    """Whether a candidate cannot pass however it is refitted: the noise known, its
+    training residuals alone exceed the critical chi-square of every mode (the refit's
+    chi-square is at least the training minimum); it is then judged at its training fit."""
+    noise = problem.noise
+    return noise.known(problem.measured) and _train_rss(trained, noise, problem) > \
+        _st.chi2.isf(alpha, max(trained.dof, 1))
+
+
 def _train_rss(f, noise, problem):
     """The training modes' share of a fit's chi-square in ``noise``."""
     r, _ = f.weighted(noise, problem.measured)
@@ -583,9 +593,10 @@ def diagnose(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=No
     full = out[0].noise
     if noise.pooled and full.shape is not None and full.freq != full.shape:
         # the levels estimated apart (frequencies more precise than shapes): the fits,
-        # weighted 1:1 while the levels were unknown, are redone from where they ended in
-        # the estimated weights, and the levels estimated again (a crack's local loss fitted
-        # the shapes' noise, its frequencies to 1.3% where 0.4% was measured)
+        # weighted 1:1 while the levels were unknown, are redone in the estimated weights
+        # (singles from their scans and from where they ended, pairs from where they
+        # ended), and the levels estimated again (a crack's local loss had fitted the
+        # shapes' noise, its frequencies to 1.3% where 0.4% was measured)
         guess = replace(noise, guess=(full.freq, full.shape))
         again = _Problem(measured, train, held, full.freq, full.shape, n + 2, n_elements,
                          guess, engine, pure)
@@ -597,18 +608,20 @@ def diagnose(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=No
 
 def _fitted(nominal, problem, candidates, seeds, executor, alpha, pairs, earlier=None):
     """The candidates fitted and judged: (verdict, the passing names, {name: Scored});
-    ``earlier`` (a previous call's result): refitted from its fits instead of scans."""
+    ``earlier`` (a previous call's result): its singles refitted from their scans and
+    their fits, its pairs from their fits."""
     noise, measured = problem.noise, problem.measured
     starts = None if earlier is None else {
         k: c.fit.values for k, c in earlier[2].items() if c.first is None}
     singles = sorted(fit_candidates(nominal, problem, candidates, executor, seeds, starts),
                      key=Scored.rank)
     stats = {"none": _nominal_fit(nominal, problem)}
-    stats.update({c.fit.effect.label: _stat(nominal, problem, c, seeds=seeds)
-                  for c in singles})
     trained = {"none": stats["none"]}
     trained.update({c.fit.effect.label: _stat(nominal, problem, c, refit=False)
                     for c in singles})
+    stats.update({c.fit.effect.label: trained[c.fit.effect.label]
+                  if _hopeless(trained[c.fit.effect.label], problem, alpha)
+                  else _stat(nominal, problem, c, seeds=seeds) for c in singles})
     by_name = {c.fit.effect.label: c for c in singles}
     verdict = judge(list(stats.values()), measured, noise, alpha=alpha)
     passing = [m for m in stats if _passes(verdict, m, problem, trained, stats)]
@@ -626,12 +639,7 @@ def _fitted(nominal, problem, candidates, seeds, executor, alpha, pairs, earlier
     if paired:
         for c in paired:
             trained[c.name] = t = _stat(nominal, problem, c, refit=False)
-            # the noise known, a pair whose training residuals alone exceed the critical
-            # chi-square of every mode cannot pass however it is refitted (the refit's
-            # chi-square is at least the training minimum): judged at its training fit
-            hopeless = noise.known(measured) and _train_rss(t, noise, problem) > \
-                _st.chi2.isf(alpha, max(t.dof, 1))
-            stats[c.name] = t if hopeless else _stat(nominal, problem, c)
+            stats[c.name] = t if _hopeless(t, problem, alpha) else _stat(nominal, problem, c)
             by_name[c.name] = c
         verdict = judge(list(stats.values()), measured, noise, alpha=alpha)
         passing = [m for m in stats if _passes(verdict, m, problem, trained, stats)]

@@ -76,7 +76,10 @@ def plane_stress_modal_data(beam, n_modes, positions, *, nx=120, ny=6, notch=Non
         Kc, Mc, _, interior = condense(K, M, D=D)
     else:
         Kc, Mc, interior = K, M, np.arange(K.shape[0])
-    w2, vec = spl.eigsh(Kc, n_want, Mc, sigma=-1.0, which="LM")
+    # a seeded start vector: ARPACK's own is random, and a truth that differs in its 12th
+    # digit from run to run made the gap-bench's answers on a notch differ between runs
+    v0 = np.random.default_rng(0).uniform(-1.0, 1.0, Kc.shape[0])
+    w2, vec = spl.eigsh(Kc, n_want, Mc, sigma=-1.0, which="LM", v0=v0)
     order = np.argsort(w2)
     w2, vec = w2[order], vec[:, order]
     full = np.zeros((K.shape[0], vec.shape[1]))

@@ -95,3 +95,24 @@ def test_blind_subset():
     assert result["accuracy"] >= 0.9, result["confusion"]
     assert result["localization_error_max"] is None or result["localization_error_max"] < 0.1
     assert result["median_shrink_heldout"] >= 0.7
+
+
+def test_a_mass_with_rotary_inertia_starts_from_the_point_masss_fit_and_fits_no_worse():
+    """rotary_mass extends added_mass (its position and mass, and a radius): it is fitted
+    from added_mass's end point, not scanned, and contains it (a radius near zero), so it
+    never fits the training modes worse; a tip mass with a 4 cm radius needs the radius."""
+    from gap import EFFECTS
+    from gap.diagnose import _Problem, fit_candidates
+    from search.stats import Noise
+
+    truth = BEAM.with_mass(0.83, 0.7, rotary_inertia=0.7 * 0.04**2)
+    md = measured(truth)
+    noise = Noise(0.005, 0.03, "stated")
+    problem = _Problem(md, [0, 1, 2, 3], [4, 5], 0.005, 0.03, 8, 30, noise)
+    pair = [e for e in EFFECTS if e.name in ("added_mass", "rotary_mass")]
+    point, rotary = fit_candidates(BEAM, problem, pair)
+    assert rotary.fit.effect.name == "rotary_mass"
+    assert rotary.train <= point.train * (1 + 1e-9)
+    x, m, r = rotary.fit.values
+    assert x == pytest.approx(0.83, abs=0.05) and m == pytest.approx(0.7, rel=0.2)
+    print(point.fit.values, rotary.fit.values, point.train, rotary.train)
