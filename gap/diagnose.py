@@ -332,23 +332,34 @@ def fit_candidates(nominal, problem, candidates, executor=None, seeds=(), starts
     # an effect that extends another (rotary_mass: added_mass's position and mass, and a
     # radius) starts where that one ended, its further parameters at their lower quarter,
     # instead of a scan of its own (the first fit on the lsq engine)
-    parent = {} if problem.engine != "lsq" or starts is not None else {
-        e.label: p for e in candidates for p in candidates
-        if _extends(e, p) and not any(_extends(p, q) for q in candidates)}
+    parent = {} if problem.engine != "lsq" or starts is not None else _parents(candidates)
     fits = dict(zip([e.label for e in candidates if e.label not in parent],
                     run(fit, [e for e in candidates if e.label not in parent]), strict=True))
 
     def child(effect):
-        bounds = effect.checked_bounds(nominal)
-        k = len(parent[effect.label].parameters)
-        start = list(from_unit(effect, bounds, [0.5] * k + [0.15] * (len(bounds) - k)))
-        start[:k] = fits[parent[effect.label].label].values
-        return _train(nominal, problem, effect, start=start, scan=False)
+        return _train(nominal, problem, effect, scan=False, start=_extended(
+            nominal, effect, fits[parent[effect.label].label].values))
 
     fits.update(zip([e.label for e in candidates if e.label in parent],
                     run(child, [e for e in candidates if e.label in parent]), strict=True))
     return [Scored(r, problem.gap_of(r.beam, r.effect.theory, problem.held), r.effect.name)
             for r in (fits[e.label] for e in candidates)]
+
+
+def _parents(candidates):
+    """{label: the candidate it extends} (:func:`_extends`), the parents extending none."""
+    return {e.label: p for e in candidates for p in candidates
+            if _extends(e, p) and not any(_extends(p, q) for q in candidates)}
+
+
+def _extended(nominal, effect, values):
+    """A parent's ``values`` extended to ``effect``'s parameters, the further ones at their
+    lower quarter (a radius of gyration of 0.002 L: the parent's point mass)."""
+    bounds = effect.checked_bounds(nominal)
+    k = len(values)
+    start = list(from_unit(effect, bounds, [0.5] * k + [0.15] * (len(bounds) - k)))
+    start[:k] = values
+    return start
 
 
 def _extends(effect, other):
@@ -456,11 +467,12 @@ def _joint(nominal, problem, pair, seeds):
     return Scored(second, problem.gap(md, problem.held), pair.name, first)
 
 
-def _stat(nominal, problem, scored, *, refit=True, seeds=()):
+def _stat(nominal, problem, scored, *, refit=True, seeds=(), also=()):
     """The search.stats Fit of a fitted candidate: its best fit to every mode (bounded
-    least squares started at its training fit and, for a located effect, at each of the
-    localization's positions ``seeds``), the residuals there and their Jacobian in the
-    parameters' units; ``refit=False``: at the training fit's values."""
+    least squares started at its training fit, at ``also`` (values) and, for a located
+    effect, at each of the localization's positions ``seeds``), the residuals there and
+    their Jacobian in the parameters' units; ``refit=False``: at the training fit's
+    values."""
     bounds = _bounds(nominal, scored)
     evaluate = _evaluate(nominal, problem, scored)
     name = scored.name if scored.first else scored.fit.effect.label
@@ -472,6 +484,8 @@ def _stat(nominal, problem, scored, *, refit=True, seeds=()):
             guess[i] = float(np.clip(x, bounds[i][1], bounds[i][2]))
         if located:
             starts.append(tuple(guess))
+    starts += [tuple(np.clip(v, [b[1] for b in bounds], [b[2] for b in bounds]))
+               for v in also] if refit else []
     return stats_fit(name, evaluate, problem.measured, problem.noise, bounds, starts,
                      modes=None if refit else problem.train, grid=False,
                      starts=len(starts) if refit else 0, jacobian=refit,
@@ -619,9 +633,19 @@ def _fitted(nominal, problem, candidates, seeds, executor, alpha, pairs, earlier
     trained = {"none": stats["none"]}
     trained.update({c.fit.effect.label: _stat(nominal, problem, c, refit=False)
                     for c in singles})
-    stats.update({c.fit.effect.label: trained[c.fit.effect.label]
-                  if _hopeless(trained[c.fit.effect.label], problem, alpha)
-                  else _stat(nominal, problem, c, seeds=seeds) for c in singles})
+    # a child refitted on every mode from its parent's refit too, so that it never fits
+    # worse than the parent it contains (a mass of 3 cm radius at 0.25 L: rotary_mass
+    # fitted on three training modes put the radius on its bound and stayed there)
+    parent = _parents([c.fit.effect for c in singles])
+    for c in sorted(singles, key=lambda c: c.fit.effect.label in parent):
+        label = c.fit.effect.label
+        also = []
+        if label in parent and parent[label].label in stats:
+            p = stats[parent[label].label]
+            also = [_extended(nominal, c.fit.effect, [p.values[n] for n in
+                                                      parent[label].parameters])]
+        stats[label] = trained[label] if _hopeless(trained[label], problem, alpha) \
+            and not also else _stat(nominal, problem, c, seeds=seeds, also=also)
     by_name = {c.fit.effect.label: c for c in singles}
     verdict = judge(list(stats.values()), measured, noise, alpha=alpha)
     passing = [m for m in stats if _passes(verdict, m, problem, trained, stats)]
