@@ -7,7 +7,8 @@ the whole library by the default engine ("lsq": FE responses, bounded least squa
 eigen-sensitivity Jacobians, from a scan) and, beside it in the same process, by the
 earlier path ("scan": closed forms where they exist, Brent and Nelder-Mead scans and
 finite-difference Jacobians), so the ratio is the speed-up on this machine, whatever its
-load.  The issue's targets: 0.5 s for the singles of a 6-mode case, 3 s with the pairs.
+load.  Each time is the best of two runs, each with the models' caches emptied first.
+The issue's targets: 0.5 s for the singles of a 6-mode case, 3 s with the pairs.
 
     python -m tvsid.perf.gap [--json]
 """
@@ -16,7 +17,7 @@ load.  The issue's targets: 0.5 s for the singles of a 6-mode case, 3 s with the
 import numpy as np
 
 from gap import diagnose
-from models.beam import Beam
+from models.beam import Beam, _elements, _interpolation, _nodes
 from models.modal import corrupt
 from models.space import PAPER_BEAM
 from models.transfer import transfer_modal_data
@@ -37,16 +38,26 @@ def problem(n_modes, seed=0, pair=False):
     return nominal, md, x
 
 
-def run(modes=(4, 6, 8), repeat=1):
+def _cold(fn):
+    """``fn`` with the models' caches emptied first: each timed run is a first diagnosis of
+    its case (a repeat would find the element matrices of every candidate cached)."""
+    def run():
+        for cached in (_elements, _nodes, _interpolation):
+            cached.cache_clear()
+        return fn()
+    return run
+
+
+def run(modes=(4, 6, 8), repeat=2):
     rows = []
     for kind in ("singles", "pairs"):
         for n in modes if kind == "singles" else (6,):
             nominal, md, _ = problem(n, pair=kind == "pairs")
             row = {"case": kind, "modes": n}
             for engine in ("lsq", "scan"):
-                d, t = best_time(lambda: diagnose(nominal, md, noise_freq=0.005,  # noqa: B023
-                                                  noise_shape=0.03, engine=engine,  # noqa: B023
-                                                  pairs=kind == "pairs"), repeat)  # noqa: B023
+                d, t = best_time(_cold(lambda: diagnose(  # noqa: B023
+                    nominal, md, noise_freq=0.005, noise_shape=0.03, engine=engine,  # noqa: B023
+                    pairs=kind == "pairs")), repeat)  # noqa: B023
                 row[f"{engine}_s"], row[f"{engine}_effect"] = t, d.effect
             row["speedup"] = row["scan_s"] / row["lsq_s"]
             row["target_s"] = TARGETS[kind] if n == 6 else None
