@@ -64,8 +64,8 @@ ALPHA = 0.01  # the default significance of the goodness-of-fit test
 MODEL_PRECISION = 1e-4
 MISSING = 1.0  # relative residual of a measured mode the model has no partner for
 # least squares stops when a step changes the cost (a chi-square) or the parameters (in
-# their unit box) by less than this, relatively: 1e-5 of a chi-square of 60 is far below
-# any difference the judgement draws, and a position to 1e-5 of the beam below its error
+# their unit box) by less than this, relatively: 1e-4 of a chi-square of 60 is far below
+# any difference the judgement draws, and a position to 1e-4 of the beam below its error
 FTOL = 1e-4
 EQUIVALENT_ODDS = 10.0  # posterior odds below which the data cannot tell two candidates apart
 
@@ -391,7 +391,6 @@ def fit(name, evaluate, measured, noise, parameters=(), seeds=(), *, max_nfev=40
         tried.append(u)
         if any(np.max(abs(u - t)) < 0.15 for t in ends):
             continue  # beside where an earlier start ended (in the unit box): ends there
-
         res = least_squares(r_of, u, bounds=(0.0, 1.0), method="trf", diff_step=1e-4,
                             x_scale=1.0, max_nfev=max_nfev, ftol=FTOL, xtol=FTOL,
                             jac="2-point" if sensitivity is None else jac_u)
@@ -498,10 +497,11 @@ def estimate_noise(fits, noise, measured):
 
 
 def _two_levels(fits, noise, measured):
-    """Frequency and shape levels read off the candidate that fits best when each has its
-    own level (the least ``n_f ln s_f^2 + n_s ln s_s^2 + k ln n``, the profile likelihood
-    of two unknown variances with Schwarz's penalty), when its residuals show the
-    frequencies significantly more precise (:func:`_split_levels`); else None.  The
+    """Frequency and shape levels read off the simplest of the candidates within odds 10
+    of the one that fits best when each has its own level (the least
+    ``n_f ln s_f^2 + n_s ln s_s^2 + k ln n``, the profile likelihood of two unknown
+    variances with Schwarz's penalty), when its residuals show the frequencies
+    significantly more precise (:func:`_split_levels`); else None.  The
     smallest pooled variance would pick a candidate that fits the many shape entries a
     little better and the few frequencies worse: a clamped-clamped beam under tension,
     its frequencies measured to 0.9% and shapes to 3.9%, read 3.3% off a pair of springs,
