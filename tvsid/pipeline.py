@@ -241,10 +241,10 @@ def identify(measured, space="beam", *, strategy="best-first", threshold=DEFAULT
     # the same judgement says whether the space lacks an effect
     untested = kind == "chi2" and model.judgement is not None and \
         model.judgement.estimated_here and noise is None
-    if not untested and model.noise is not None:  # the judgement's noise, for the gap
-        noise_freq = model.noise["freq"] or noise_freq
-        noise_shape = model.noise["shape"] or noise_shape
-    if not untested:
+    if not untested:  # the judgement's noise for the gap, else the default
+        if model.noise is not None:
+            noise_freq = model.noise["freq"] or noise_freq
+            noise_shape = model.noise["shape"] or noise_shape
         noise_freq = DIAGNOSIS_NOISE[0] if noise_freq is None else noise_freq
         noise_shape = DIAGNOSIS_NOISE[1] if noise_shape is None else noise_shape
     beam = apriori_beam(model.frame, model.added_mass)
