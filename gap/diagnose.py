@@ -29,9 +29,10 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy import stats as _st
 
-from models.beam import assemble, fe_modal_data
+from models.beam import assemble, elements_for, fe_modal_data
+from models.modal import mismatch_message, scale_mismatch
 from models.sensitivity import modal_sensitivities
-from search.stats import ALPHA, EQUIVALENT_ODDS, judge, lack_of_fit, noise_of
+from search.stats import ALPHA, EQUIVALENT_ODDS, MODEL_PRECISION, judge, lack_of_fit, noise_of
 from search.stats import fit as stats_fit
 
 from .effects import (
@@ -585,12 +586,23 @@ def diagnose(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=No
     train, held = _check(nominal, measured, holdout, noise_freq, noise_shape, effects,
                          effects_of(net))
     n = measured.n_modes
+    try:  # the mesh follows the modes: its error within the model-precision floor
+        n_elements = elements_for(nominal, n, at_least=n_elements, error=MODEL_PRECISION)
+    except ValueError as exc:  # a nominal past buckling has no modes to judge
+        raise DiagnosisError(f"the nominal beam has no response: {exc}") from None
     noise = noise_of(measured, noise_freq, noise_shape)
     sf, ss = noise.sigmas(measured)  # provisional where unknown: the fits' weights
     pure = pure_shape_error(nominal, measured) if not noise.known(measured) else None
     problem = _Problem(measured, train, held, float(np.median(sf)),
                        1.0 if ss is None else float(np.median(ss)), n + 2, n_elements, noise,
                        engine, pure)
+    factor = scale_mismatch(measured.frequencies_hz, problem.response(nominal).frequencies_hz)
+    if factor is not None:
+        what = "the nominal beam"
+        if nominal.length > 100 or max(nominal.width, nominal.height) > nominal.length:
+            what += (f" (length {nominal.length:g} m, width {nominal.width:g} m, height "
+                     f"{nominal.height:g} m: millimetres?)")
+        raise DiagnosisError(mismatch_message(measured.source, factor, what))
     found = localize(nominal, problem)
     candidates = [e.at_sensors(measured.positions) for e in effects_of(net)
                   if (effects is None or e.name in effects or e.label in effects)

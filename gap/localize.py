@@ -120,7 +120,7 @@ def pure_shape_error(nominal, measured, *, spare=2, n_elements=40):
     if b < n + 1:
         return None
     fe = assemble(nominal, n_elements)
-    _, phi = modal_analysis(fe.K, fe.M, b, skip_rigid=False)
+    _, phi = fe.modes(b, skip_rigid=False)
     q, _ = np.linalg.qr(fe.interpolation(measured.positions) @ phi)
     r = measured.shapes - q @ (q.T @ measured.shapes)
     dof = n * (m - q.shape[1])

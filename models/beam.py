@@ -30,6 +30,7 @@ __all__ = [
     "Segment",
     "assemble",
     "cowper_shear_coefficient",
+    "elements_for",
     "fe_modal_data",
 ]
 
@@ -204,6 +205,39 @@ class Beam:
         return not self.segments and all(
             a.position in (0.0, self.length) for a in self.attachments)
 
+    @property
+    def rigid_modes(self):
+        """How many rigid-body modes (w = a + b x at 0 Hz) the supports and springs leave:
+        the dimension of the rigid motions {a + b x} that no support or spring resists.
+
+        Counted from the kinematics, exactly: a count at a small frequency would weigh
+        omega^2 m L against the stiffness of the members, below round-off (a heavy tip mass
+        puts an elastic mode at 1e-13 of the mesh's largest eigenvalue).  Under axial load
+        the rotation is no rigid-body mode: tension gives it a frequency (an elastic root),
+        compression makes it unstable (a negative omega^2, below every count, so among
+        these).
+
+        >>> [Beam(1.0, 0.02, 0.005, 70e9, 2700, left=a, right="free").rigid_modes
+        ...  for a in ("clamped", "pinned", "sliding", "free")]
+        [0, 1, 1, 2]
+        """
+        rows = []
+        for kind, x in ((self.left, 0.0), (self.right, self.length)):
+            if kind in ("clamped", "pinned"):
+                rows.append([1.0, x])
+            if kind in ("clamped", "sliding"):
+                rows.append([0.0, 1.0])
+        for a in self.attachments:
+            if a.translational > 0:
+                rows.append([1.0, a.position])
+            if a.rotational > 0:
+                rows.append([0.0, 1.0])
+        if self.axial_load > 0:
+            rows.append([0.0, 1.0])
+        if not rows:
+            return 2
+        return 2 - int(np.linalg.matrix_rank(np.array(rows) / [1.0, self.length]))
+
     def end_attachment(self, side):
         """The springs and masses summed at one end: (kt, kr, mass, inertia)."""
         x = 0.0 if side == "left" else self.length
@@ -232,6 +266,16 @@ class FEModel:
     @property
     def n_dof(self):
         return len(self.free)
+
+    def modes(self, n_modes=None, *, skip_rigid=True):
+        """The lowest ``n_modes`` natural frequencies (Hz) and mass-normalised modes
+        (:func:`models.modal.modal_analysis`), the beam's rigid-body modes
+        (:attr:`Beam.rigid_modes`, counted from its supports) left out when
+        ``skip_rigid``."""
+        from .modal import modal_analysis
+
+        return modal_analysis(self.K, self.M, n_modes, skip_rigid=skip_rigid,
+                              n_rigid=self.beam.rigid_modes)
 
     def full(self, phi):
         """Free-DOF vectors (n_free, k) expanded with zeros at the constrained DOFs."""
@@ -501,6 +545,28 @@ def assemble(beam, n_elements=40, *, theory="euler", lumped=False, nodes=None):
                    lumped, {"elements": elements, "attachments": attachments})
 
 
+def elements_for(beam, n_modes, *, at_least=1, error=1e-4):
+    """The fewest uniform elements (at least ``at_least``) whose frequency error at mode
+    ``n_modes`` stays within ``error`` (relative).
+
+    The consistent-mass Hermite cubic element overestimates a frequency by
+    ``(k h)^4 / 1440`` to leading order (``k`` the mode's wavenumber, ``h`` the element
+    length): 3.4e-5 at mode 5 of a cantilever on 30 elements, 1% at mode 20, as
+    ``tests/models/test_modal.py`` checks against transfer matrices.  ``k`` is read off a
+    first solve, ``(omega^2 m / EI)^(1/4)`` with the beam's own section (FE frequencies lie
+    above the exact ones, so the estimate errs on the fine side).
+
+    >>> b = Beam(1.2, 0.019, 0.0048, 69e9, 2710)
+    >>> elements_for(b, 6, at_least=30), elements_for(b, 20, at_least=30)
+    (30, 100)
+    """
+    n0 = max(int(at_least), int(n_modes) // 2 + 2)
+    f, _ = assemble(beam, n0).modes(n_modes)
+    omega = 2 * math.pi * float(f[-1])
+    k = (omega**2 * beam.mass_per_length / beam.EI) ** 0.25
+    return max(int(at_least), math.ceil(k * beam.length / (1440 * error) ** 0.25))
+
+
 class _Pieces(Sequence):
     """The per-element pieces of an assembly, built when first read (a fit's thousand
     assemblies never read them)."""
@@ -526,8 +592,8 @@ class _Pieces(Sequence):
 def fe_modal_data(fe, n_modes, positions, *, source=None):
     """ModalData of an assembled model: lowest ``n_modes`` elastic modes at ``positions``,
     shapes scaled to a largest magnitude of 1 (positive)."""
-    from .modal import ModalData, modal_analysis, normalize_shapes
+    from .modal import ModalData, normalize_shapes
 
-    f, phi = modal_analysis(fe.K, fe.M, n_modes)
+    f, phi = fe.modes(n_modes)
     shapes = normalize_shapes(fe.interpolation(positions) @ phi)
     return ModalData(f, shapes, positions, source=source or repr(fe))

@@ -207,34 +207,14 @@ def count(beam, omega):
 
 
 def rigid_modes(beam):
-    """How many rigid-body modes (w = a + b x at 0 Hz) the supports and springs leave.
-
-    Counted from the kinematics, exactly: a count at a small frequency would weigh
-    omega^2 m L against the stiffness of the members, below round-off.  Under axial load
-    the rotation is no rigid-body mode: tension gives it a frequency (an elastic root),
-    compression makes it unstable (a negative omega^2, below every count, so among these).
+    """How many rigid-body modes the supports and springs leave: :attr:`Beam.rigid_modes`
+    (counted from the kinematics, exactly).
 
     >>> from models.beam import Beam
-    >>> [rigid_modes(Beam(1.0, 0.02, 0.005, 70e9, 2700, left=a, right="free"))
-    ...  for a in ("clamped", "pinned", "sliding", "free")]
-    [0, 1, 1, 2]
+    >>> rigid_modes(Beam(1.0, 0.02, 0.005, 70e9, 2700, left="pinned", right="free"))
+    1
     """
-    rows = []
-    for kind, x in ((beam.left, 0.0), (beam.right, beam.length)):
-        if kind in ("clamped", "pinned"):
-            rows.append([1.0, x])
-        if kind in ("clamped", "sliding"):
-            rows.append([0.0, 1.0])
-    for a in beam.attachments:
-        if a.translational > 0:
-            rows.append([1.0, a.position])
-        if a.rotational > 0:
-            rows.append([0.0, 1.0])
-    if beam.axial_load > 0:
-        rows.append([0.0, 1.0])
-    if not rows:
-        return 2
-    return 2 - int(np.linalg.matrix_rank(np.array(rows) / [1.0, beam.length]))
+    return beam.rigid_modes
 
 
 def _omega_scale(beam):

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import math
+
 import numpy as np
 import scipy.linalg
 from scipy.optimize import linear_sum_assignment
@@ -17,11 +19,14 @@ __all__ = [
     "ModalDataError",
     "comac",
     "corrupt",
-    "elastic",
     "mac",
     "modal_analysis",
     "normalize_shapes",
     "pair_modes",
+    "mismatch_message",
+    "rayleigh_quotients",
+    "scale_mismatch",
+    "rigid_count",
 ]
 
 
@@ -213,41 +218,67 @@ class ModalData:
         return out
 
 
-def elastic(lam, K, M, rigid_tol_hz=1e-2):
-    """Which eigenvalues ``lam`` of (K, M) are elastic modes: above ``rigid_tol_hz`` and
-    above the round-off of the largest, ``1e3 eps lambda_max`` (estimated by the largest
-    diagonal ratio): a stiff free-free bar's rigid-body modes came out at 0.013 Hz, above
-    the 0.01 Hz that suffices for slender beams, and were taken for two equal modes."""
-    lam = np.asarray(lam, dtype=float)
-    d_m = np.diag(M)
-    ratio = np.diag(K)[d_m > 0] / d_m[d_m > 0]
-    roundoff = 1e3 * np.finfo(float).eps * (float(ratio.max()) if ratio.size else 0.0)
-    f = np.sqrt(np.clip(lam, 0.0, None)) / (2 * np.pi)
-    return (f > rigid_tol_hz) & (lam > roundoff)
+# a mode phi is rigid when K phi vanishes to round-off: ||K phi|| <= NULL_TOL ||K|| ||phi||.
+# A rigid motion's residual is of eps (1e-16) times that; the softest elastic mode of an FE
+# beam of n elements has (1/n)^3 / 8 of it (1e-7 at 120 elements, 1e-11 at 2000), whatever
+# its masses: the test is on K alone, as the rigid motions are K's null space.
+NULL_TOL = 1e-12
 
 
-def modal_analysis(K, M, n_modes=None, *, skip_rigid=True, rigid_tol_hz=1e-2):
+def rigid_count(K, phi):
+    """How many of the lowest columns of ``phi`` (eigenvectors of (K, M), ascending) lie in
+    K's null space, to round-off (:data:`NULL_TOL`): the rigid-body modes of matrices
+    that come without their structure (an identified K); an FE beam counts them from its
+    supports instead (:attr:`models.beam.Beam.rigid_modes`)."""
+    K = np.asarray(K, dtype=float)
+    scale = float(np.max(np.sum(abs(K), axis=1))) if K.size else 0.0
+    n = 0
+    for j in range(phi.shape[1]):
+        v = phi[:, j]
+        if np.linalg.norm(K @ v, np.inf) > NULL_TOL * scale * np.linalg.norm(v, np.inf):
+            break
+        n += 1
+    return n
+
+
+def rayleigh_quotients(K, M, phi):
+    """``phi_j' K phi_j / phi_j' M phi_j`` per column: the eigenvalues of (K, M) to the
+    accuracy of their vectors squared.  LAPACK's eigenvalues are accurate to eps times
+    the largest, which loses a soft mode beside a stiff mesh: a cantilever of 120 elements
+    under a tip mass of 234 beam masses (lambda_1 ~ 1e-13 lambda_max) came out 0.1% off,
+    differently from run to run; its Rayleigh quotient is right to 1e-7."""
+    num = np.einsum("ij,ij->j", phi, K @ phi)
+    den = np.einsum("ij,ij->j", phi, M @ phi)
+    return num / den
+
+
+def modal_analysis(K, M, n_modes=None, *, skip_rigid=True, n_rigid=None):
     """Natural frequencies (Hz) and mass-normalised modes of (K, M) by scipy.linalg.eigh.
 
-    Rigid-body modes (below ``rigid_tol_hz``, or within the round-off of the largest
-    eigenvalue: round-off puts them near 1e-3 Hz, not at 0) are dropped when
-    ``skip_rigid`` (:func:`elastic`).
+    When ``skip_rigid``, the rigid-body modes are left out: the lowest ``n_rigid`` (an FE
+    beam's count from its supports, :meth:`models.beam.FEModel.modes`), else those in K's
+    null space (:func:`rigid_count`).  No frequency threshold: a 1000 m beam's modes lie
+    below 0.01 Hz, and a heavy tip mass's below every round-off bound on the eigenvalue.
 
     >>> f, phi = modal_analysis(np.array([[200.0, -100.0], [-100.0, 100.0]]), np.eye(2))
     >>> np.round(f, 4)
     array([0.9836, 2.5752])
+    >>> f, _ = modal_analysis(np.array([[1.0, -1.0], [-1.0, 1.0]]), np.eye(2))  # one rigid
+    >>> np.round(f, 4)
+    array([0.2251])
     """
     K, M = np.asarray(K, dtype=float), np.asarray(M, dtype=float)
     n = K.shape[0]
-    want = n if n_modes is None else min(n, n_modes + (2 if skip_rigid else 0))
+    spare = (2 if n_rigid is None else n_rigid) if skip_rigid else 0
+    want = n if n_modes is None else min(n, n_modes + spare)
     lam, phi = scipy.linalg.eigh(K, M, subset_by_index=[0, want - 1])
     if lam[0] < -1e-8 * max(abs(lam[-1]), 1.0):
         raise ValueError(f"K is not positive semi-definite (eigenvalue {lam[0]:.4g}): an axial "
                          f"compression beyond the buckling load, or a negative stiffness")
-    f = np.sqrt(np.clip(lam, 0.0, None)) / (2 * np.pi)
+    f = np.sqrt(np.clip(rayleigh_quotients(K, M, phi), 0.0, None)) / (2 * np.pi)
     if skip_rigid:
-        keep = elastic(lam, K, M, rigid_tol_hz)
-        f, phi = f[keep], phi[:, keep]
+        r = rigid_count(K, phi) if n_rigid is None else min(int(n_rigid), f.size)
+        f, phi = f[r:], phi[:, r:]
     if n_modes is not None:
         f, phi = f[:n_modes], phi[:, :n_modes]
     return f, phi
@@ -283,6 +314,47 @@ def pair_modes(measured, model, *, min_mac=0.0):
     rows, cols = linear_sum_assignment(-m)
     return [(int(i), int(j), float(m[i, j])) for i, j in sorted(zip(rows, cols, strict=True))
             if m[i, j] >= min_mac]
+
+
+# a measurement each of whose frequencies lies more than this factor from every frequency
+# of the model it is compared with is no measurement of that model: no effect the diagnosis
+# knows halves or doubles every mode (a tension to 3 times the buckling load would), while
+# a unit error scales them all by 1000 or its root (a beam spec in mm, rad/s for Hz)
+IMPLAUSIBLE_FACTOR = 2.0
+
+
+def scale_mismatch(measured_hz, model_hz):
+    """The factor (measured / model, the median over the modes, paired in order) when
+    *every* measured frequency lies more than :data:`IMPLAUSIBLE_FACTOR` from the model's
+    frequency of the same order, else None.  ``model_hz`` may be a list of several
+    models' frequencies (lists): None unless every model misses so.
+
+    >>> scale_mismatch([4.8, 30.1], [4.7, 29.9, 83.0]) is None
+    True
+    >>> round(scale_mismatch([4800.0, 30100.0], [4.7, 29.9, 83.0]))
+    1014
+    >>> scale_mismatch([4800.0, 30100.0], [[4.7, 29.9], [4700.0, 29000.0]]) is None
+    True
+    """
+    models = model_hz if len(model_hz) and np.ndim(model_hz[0]) else [model_hz]
+    factors = []
+    for g in models:
+        n = min(len(measured_hz), len(g))
+        if n == 0:
+            continue
+        d = np.log(np.asarray(measured_hz[:n], dtype=float) / np.asarray(g[:n], dtype=float))
+        if not np.all(abs(d) > math.log(IMPLAUSIBLE_FACTOR)):
+            return None
+        factors.append(float(np.exp(np.median(d))))
+    return factors[int(np.argmin(np.abs(np.log(factors))))] if factors else None
+
+
+def mismatch_message(source, factor, what):
+    """One line for :func:`scale_mismatch`'s factor: what is off and its likely causes."""
+    return (f"{source}: every measured frequency lies a factor {IMPLAUSIBLE_FACTOR:g} or more "
+            f"from {what}'s (median {factor:.3g} times, mode by mode): a unit error (a beam "
+            f"spec in mm instead of m, rad/s or kHz for Hz) or a measurement of another "
+            f"structure")
 
 
 def comac(a, b):

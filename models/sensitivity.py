@@ -25,11 +25,10 @@ import numpy as np
 import scipy.linalg
 
 from .beam import assemble, fe_modal_data
-from .modal import ModalData, elastic
+from .modal import ModalData, rayleigh_quotients
 
 __all__ = ["modal_sensitivities"]
 
-RIGID_HZ = 1e-2  # modes below are rigid-body modes (as models.modal.modal_analysis)
 
 
 def _step(value, low, high, log):
@@ -55,8 +54,11 @@ def modal_sensitivities(make_beam, values, n_modes, positions, *, bounds, logs=N
     if lam[0] < -1e-8 * max(abs(lam[-1]), 1.0):
         raise ValueError(f"K is not positive semi-definite (eigenvalue {lam[0]:.4g}): an axial "
                          f"compression beyond the buckling load, or a negative stiffness")
+    r = fe.beam.rigid_modes  # counted from the supports, as FEModel.modes
+    sel = np.arange(r, min(r + n_modes, lam.size))
+    lam = lam.copy()
+    lam[sel] = rayleigh_quotients(fe.K, fe.M, phi[:, sel])  # as modal_analysis's
     f_all = np.sqrt(np.clip(lam, 0.0, None)) / (2 * math.pi)
-    sel = np.flatnonzero(elastic(lam, fe.K, fe.M, RIGID_HZ))[:n_modes]
     T = fe.interpolation(positions)
     U = T @ phi[:, sel]
     peak_at = np.argmax(abs(U), axis=0)

@@ -159,12 +159,12 @@ def fit_tip_mass_alpha(beam, mass_ratios=(0.05, 0.1, 0.2, 0.35, 0.5, 0.75, 1.0),
     """
     base = beam.bare().with_ends("clamped", "free")
     fe0 = assemble(base, n_elements)
-    w_d = modal_analysis(fe0.K, fe0.M, 1)[0][0]
+    w_d = fe0.modes(1)[0][0]
     ratios = np.asarray(mass_ratios, dtype=float)
     x = []
     for r in ratios:
         fe = assemble(base.with_mass(base.length, r * base.mass), n_elements)
-        w = modal_analysis(fe.K, fe.M, 1)[0][0]
+        w = fe.modes(1)[0][0]
         x.append((w_d / w) ** 2 - 1)
     x = np.asarray(x)
     alpha = float(x @ ratios / (x @ x))
@@ -212,7 +212,7 @@ def estimate_supported_mass(beam, measured, *, grid=37, n_elements=40):
     base = beam.bare().with_ends("pinned", "pinned")
     L = base.length
     fe0 = assemble(base, n_elements)
-    f_d = modal_analysis(fe0.K, fe0.M, 1)[0][0]
+    f_d = fe0.modes(1)[0][0]
     f_meas = measured.frequencies_hz
     shift = max((f_d / f_meas[0]) ** 2 - 1, 0.0)
     want = _features(measured.positions, measured.shapes) / L

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from frames import KnowledgeBase, KnowledgeBaseError, SlotMissing
-from models.modal import ModalDataError
+from models.modal import ModalData, ModalDataError, mismatch_message, scale_mismatch
 from models.space import beam_space
 from search.net import discrimination_net
 from search.objectives import KINDS, _response, modal_objective
@@ -67,6 +67,24 @@ def check_sensors(root, measured):
             raise ModalDataError(f"{measured.source}: sensor positions "
                                  f"{x.min():.4g}..{x.max():.4g} m lie outside the beam "
                                  f"[0, {length:.4g}] m")
+
+
+def check_plausible(kb, measured):
+    """The measurement is of a structure the space models: some frequency of it lies
+    within a factor 2 of the same mode of some model (each at its prototype values), else a
+    ModalDataError naming the likely cause (:func:`models.modal.scale_mismatch`): a
+    noise estimated off a 1000-fold misfit would otherwise call a model exact."""
+    model_hz = []
+    for frame in kb:
+        try:
+            md = _response(frame, "modal", measured)
+        except Exception:  # noqa: BLE001 - an abstract frame of a user's space has none
+            continue
+        if isinstance(md, ModalData):
+            model_hz.append(md.frequencies_hz.tolist())
+    factor = scale_mismatch(measured.frequencies_hz, model_hz)
+    if factor is not None:
+        raise ModalDataError(mismatch_message(measured.source, factor, "every model"))
 
 
 def _estimate(frame, measured):
@@ -372,6 +390,7 @@ def identify_model(measured, space="beam", *, strategy="best-first",
     kb = kb if kb is not None else load_space(space)
     root = root_of(kb)
     check_sensors(root, measured)
+    check_plausible(kb, measured)
     net = space_net(kb)
     if kind == "chi2":
         if noise is None:

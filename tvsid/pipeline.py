@@ -199,7 +199,7 @@ def errors(truth, positions, apriori, M, K, *, n_modes=5):
     master = dofs[np.asarray(positions) > 1e-9 * truth.length]
     Mt, Kt = guyan(true_fe.M, true_fe.K, master)
     Mc, Kc = guyan(M, K, master)
-    f_true, phi_true = modal_analysis(true_fe.K, true_fe.M, n_modes)
+    f_true, phi_true = true_fe.modes(n_modes)
     f_id, phi_id = modal_analysis(K, M, n_modes + 2)
     pairs = pair_modes(phi_true, phi_id)  # by MAC, not by index
     return {"EF": ef([Mt, Kt], [Mc, Kc]),

@@ -9,7 +9,8 @@ A tracker holds an exclusive lock (fcntl) on its journal while it runs; a second
 refused.  ``resume=True`` continues after the last complete record, and only a journal
 whose header is this run's: a file that is not a tvsid journal, or one of another stream
 or other options, is refused and never modified.  A torn last line (a kill mid-write) is
-cut off and redone; a corrupt, duplicated or out-of-order record anywhere else is an error
+cut off and redone, unless it is the header: a complete header whose line end is missing is
+completed (a header cut inside is no journal, and refused); a corrupt, duplicated or out-of-order record anywhere else is an error
 that names its line.
 """
 
@@ -175,7 +176,14 @@ class Journal:
         try:
             if existed:  # again under the lock: the file is what was checked
                 self.records, good = self._validate(header)
-                if good < self.path.stat().st_size:
+                size = self.path.stat().st_size
+                if good == 0 and size:  # the header alone, its newline torn off: this
+                    self._fh.write(b"\n")  # run's (validated), so completed, never cut
+                    self._fh.flush()
+                    os.fsync(self._fh.fileno())
+                    log.warning("%s: the header's line end was torn off; completed",
+                                self.path)
+                elif good < size:
                     log.warning("%s: torn last record cut off; that epoch is redone",
                                 self.path)
                     os.truncate(self.path, good)

@@ -16,7 +16,6 @@ Every problem is a :class:`ModalDataError` naming the file.
 from __future__ import annotations
 
 import json
-import logging
 import math
 from pathlib import Path
 
@@ -30,9 +29,6 @@ from .uff import UFF_SUFFIXES, node_positions, read_sets
 __all__ = ["UFF_SUFFIXES", "read_beam", "read_json", "read_modal", "read_uff", "write_json",
            "write_modal",
            "write_uff"]
-
-log = logging.getLogger(__name__)
-
 
 def read_modal(path, **options):
     """Read modal data from a UFF (``.uff``, ``.unv``) or JSON (``.json``) file.
@@ -159,6 +155,10 @@ def read_uff(path, *, component=3, positions=None, band=None, n_modes=None):
         return extract_modes(frfs, band, n_modes)
     if not modes:
         raise ModalDataError(f"{path}: no dataset 55 (mode shapes) in the file")
+    frf = sum(s.get("type") == 58 for s in sets)
+    if frf:
+        raise ModalDataError(f"{path}: holds {len(modes)} mode shapes (dataset 55) and {frf} "
+                             f"functions (dataset 58); give modes or FRFs, one kind per file")
     if not 1 <= component <= 6:
         raise ModalDataError(f"{path}: component must be 1..6, got {component}")
     freqs, damping, columns, nodes0 = [], [], [], None
@@ -172,7 +172,13 @@ def read_uff(path, *, component=3, positions=None, band=None, n_modes=None):
             nodes0 = nodes
         elif set(nodes) != set(nodes0):
             raise ModalDataError(f"{path}: dataset 55 #{i} has other nodes than #1")
-        values = dict(zip(nodes, np.asarray(s[key]), strict=True))
+        column = np.asarray(s[key])
+        if column.size != len(nodes) or len(set(nodes)) != len(nodes):
+            raise ModalDataError(f"{path}: dataset 55 #{i} has {column.size} values of "
+                                 f"component {component} for {len(nodes)} node numbers "
+                                 f"({len(set(nodes))} distinct): its values-per-node field "
+                                 f"({s.get('n_data_per_node')}) does not match its records")
+        values = dict(zip(nodes, column, strict=True))
         if s.get("analysis_type") == 3 and "eig" in s:  # complex eigenvalue modes
             lam = complex(s["eig"])
             freqs.append(abs(lam) / (2 * math.pi))
@@ -261,8 +267,4 @@ def read_beam(path):
         beam = Beam(**spec)
     except (TypeError, ValueError) as exc:
         raise ModalDataError(f"{path}: {exc}") from None
-    if beam.length > 100 or max(beam.width, beam.height) > beam.length:
-        log.warning("%s: length %g m, width %g m, height %g m: these look like millimetres; "
-                    "the beam spec is in SI units (m)", path, beam.length, beam.width,
-                    beam.height)
     return beam

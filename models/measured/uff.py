@@ -15,6 +15,12 @@ from ..modal import ModalDataError
 __all__ = ["UFF_SUFFIXES", "check_complete", "node_positions", "read_sets"]
 
 UFF_SUFFIXES = (".uff", ".unv")
+# datasets the readers use (15 and 2411 nodes, 55 modes, 58 functions) and those they may
+# pass over, which carry no measurement (18 and 2420 coordinate systems, 82 trace lines,
+# 151 header, 164 units, 2412 elements); any other block is an error with its number, as a
+# damaged header (a blank line before the number, 55 changed to 56) reads as another type
+USED = (15, 55, 58, 2411)
+PASSED_OVER = (18, 82, 151, 164, 2412, 2420)
 
 
 def read_sets(path):
@@ -26,7 +32,7 @@ def read_sets(path):
         raise ModalDataError(f"{path}: cannot read (no such file)")
     if path.stat().st_size == 0:
         raise ModalDataError(f"{path}: empty file")
-    check_complete(path)
+    blocks = check_complete(path)
     try:
         uff = pyuff.UFF(str(path))
         types = list(uff.get_set_types())
@@ -36,7 +42,17 @@ def read_sets(path):
                              f"{exc})") from None
     if not types:
         raise ModalDataError(f"{path}: no UFF datasets found")
-    return sets if isinstance(sets, list) else [sets]
+    sets = sets if isinstance(sets, list) else [sets]
+    if len(sets) != blocks:
+        raise ModalDataError(f"{path}: {blocks} blocks between -1 delimiters, but "
+                             f"{len(sets)} datasets could be read from them")
+    for i, s in enumerate(sets, 1):
+        if s.get("type") not in USED + PASSED_OVER:
+            raise ModalDataError(f"{path}: block {i} is not a dataset tvsid reads (its "
+                                 f"number reads as {s.get('type')}; expected one of "
+                                 f"{', '.join(map(str, USED + PASSED_OVER))}): a damaged "
+                                 f"header?")
+    return sets
 
 
 def check_complete(path):
@@ -44,7 +60,8 @@ def check_complete(path):
     (mid-dataset, or without its final ``-1``) is an error, never a shorter file (pyuff
     pairs the tags, reads the complete datasets and drops the rest without a word).  The
     tags are found by pyuff's own rule (``    -1`` then a line end, the end of the file,
-    or blanks to column 80), so binary 58b data is delimited as pyuff reads it."""
+    or blanks to column 80), so binary 58b data is delimited as pyuff reads it.  Returns
+    the number of datasets (blocks between tags)."""
     data = Path(path).read_bytes()
     tags, at = [], data.find(b"    -1")
     while at != -1:
@@ -56,6 +73,7 @@ def check_complete(path):
     if len(tags) % 2 or (tags and data[tags[-1] + 6:].strip()):
         raise ModalDataError(f"{path}: the file ends inside a dataset (cut short?): it holds "
                              f"{len(tags) // 2} complete datasets and the start of another")
+    return len(tags) // 2
 
 
 def node_positions(sets, nodes, positions, path):
@@ -65,10 +83,18 @@ def node_positions(sets, nodes, positions, path):
         coords = {int(k): float(v) for k, v in positions.items()}
     else:
         coords = {}
-        for s in sets:
+        for i, s in enumerate(sets, 1):
             if s.get("type") in (15, 2411):
-                coords.update(zip(np.asarray(s["node_nums"]).astype(int).tolist(),
-                                  np.asarray(s["x"], float).tolist(), strict=True))
+                try:
+                    nums = np.asarray(s["node_nums"]).astype(int).tolist()
+                    xs = np.asarray(s["x"], float).tolist()
+                except (KeyError, TypeError, ValueError):
+                    nums, xs = [], None
+                if xs is None or len(nums) != len(xs) or not np.all(np.isfinite(xs)):
+                    raise ModalDataError(f"{path}: block {i} (dataset {s.get('type')}, node "
+                                         f"coordinates) is damaged: node numbers and "
+                                         f"coordinates do not pair, or are not finite")
+                coords.update(zip(nums, xs, strict=True))
     missing = [n for n in nodes if n not in coords]
     if missing:
         raise ModalDataError(f"{path}: node(s) {missing[:8]} have no coordinates (dataset 15 "

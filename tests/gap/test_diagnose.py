@@ -116,3 +116,16 @@ def test_a_mass_with_rotary_inertia_starts_from_the_point_masss_fit_and_fits_no_
     x, m, r = rotary.fit.values
     assert x == pytest.approx(0.83, abs=0.05) and m == pytest.approx(0.7, rel=0.2)
     print(point.fit.values, rotary.fit.values, point.train, rotary.train)
+
+
+@pytest.mark.parametrize("n_modes", [5, pytest.param(20, marks=pytest.mark.slow)])
+def test_the_nominals_own_exact_modes_are_no_gap(n_modes):
+    # the nominal's modes by transfer matrices (exact), given to 0.02%: a fixed 30-element
+    # mesh was 1% off at mode 20, far past that noise, and the diagnosis answered
+    # unexplained (p = 6e-219); the mesh now follows the modes asked for
+    nominal = Beam(1.2, 0.019, 0.0048, 69e9, 2710)
+    x = np.linspace(0.0, 1.2, 9 if n_modes == 5 else 25)
+    md = corrupt(transfer_modal_data(nominal, n_modes, x), 0.02, shape_percent=0.2, seed=2,
+                 distribution="normal")
+    d = diagnose(nominal, md, noise_freq=2e-4, noise_shape=2e-3, pairs=False)
+    assert d.effect == "none", (d.effect, d.p_value)

@@ -88,12 +88,12 @@ def test_fe_converges_to_the_closed_form(strip, case):
     b = _cases(strip)[case]
     exact = frequencies(b, 5)
     fe = assemble(b, MESH)
-    assert modal_analysis(fe.K, fe.M, 5)[0] == pytest.approx(exact, rel=1e-3)
+    assert fe.modes(5)[0] == pytest.approx(exact, rel=1e-3)
     # the rate: Hermite cubic elements converge as h^4 in frequency
     errors = []
     for n in (8, 16, 32):
         m = assemble(b, n)
-        errors.append(abs(modal_analysis(m.K, m.M, 3)[0][2] / exact[2] - 1))
+        errors.append(abs(m.modes(3)[0][2] / exact[2] - 1))
     rates = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     assert np.all((rates > 3.5) & (rates < 4.5)), rates
 
@@ -110,7 +110,7 @@ def test_fe_mode_shapes_match_the_closed_form(strip):
 def test_lumped_mass_converges_too(strip):
     b = strip.with_ends("pinned", "pinned")
     fe = assemble(b, 200, lumped=True)
-    assert modal_analysis(fe.K, fe.M, 5)[0] == pytest.approx(frequencies(b, 5), rel=1e-3)
+    assert fe.modes(5)[0] == pytest.approx(frequencies(b, 5), rel=1e-3)
 
 
 def test_timoshenko_element_converges_to_the_timoshenko_solution():
@@ -118,11 +118,11 @@ def test_timoshenko_element_converges_to_the_timoshenko_solution():
                 left="pinned", right="pinned")  # L/h = 10: shear matters
     exact = timoshenko_pinned_frequencies(deep, 5)
     fe = assemble(deep, 80, theory="timoshenko")
-    assert modal_analysis(fe.K, fe.M, 5)[0] == pytest.approx(exact, rel=1e-3)
+    assert fe.modes(5)[0] == pytest.approx(exact, rel=1e-3)
     errors = []
     for n in (10, 20, 40):
         m = assemble(deep, n, theory="timoshenko")
-        errors.append(abs(modal_analysis(m.K, m.M, 3)[0][2] / exact[2] - 1))
+        errors.append(abs(m.modes(3)[0][2] / exact[2] - 1))
     rates = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     assert np.all(rates > 1.8), rates  # this element converges as h^2 in frequency
     # Euler-Bernoulli theory overestimates the frequencies of a deep beam, more so higher up
@@ -143,7 +143,7 @@ def test_compression_beyond_buckling_is_an_error(strip):
     b = strip.with_ends("pinned", "pinned").with_axial_load(-200.0)  # critical: -144 N
     fe = assemble(b, 20)
     with pytest.raises(ValueError, match="buckling"):
-        modal_analysis(fe.K, fe.M, 3)
+        fe.modes(3)
 
 
 def test_transfer_matrices_agree_with_the_frequency_determinant(strip):
@@ -163,7 +163,7 @@ def test_fe_converges_to_the_transfer_solution_of_stepped_beams(strip):
     x = np.linspace(0, strip.length, 9)
     for b in stepped:
         fe = assemble(b, MESH)
-        assert modal_analysis(fe.K, fe.M, 5)[0] == pytest.approx(transfer_frequencies(b, 5),
+        assert fe.modes(5)[0] == pytest.approx(transfer_frequencies(b, 5),
                                                                  rel=1e-3)
         m = mac(transfer_modal_data(b, 5, x).shapes, fe_modal_data(fe, 5, x).shapes)
         assert np.diag(m) == pytest.approx(np.ones(5), abs=1e-4)

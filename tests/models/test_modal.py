@@ -112,3 +112,27 @@ def test_a_stiff_free_free_bars_rigid_modes_are_not_taken_for_elastic_ones():
     # the first free-free bending mode: (4.730^2 / 2 pi) sqrt(EI / m) / L^2 ~ 207 Hz
     # (Blevins, Formulas for Natural Frequency, Table 8-1), a little lower for the loss
     assert 180 < md.frequencies_hz[0] < 210
+
+
+@pytest.mark.parametrize("case", ["heavy tip mass", "1000 m beam", "free-free, soft spring"])
+def test_the_modal_analysis_keeps_every_elastic_mode_against_transfer_matrices(case):
+    # the rigid-body modes are counted from the supports, not found by a threshold: a
+    # tip mass of 234 beam masses (the mass Fig. 8 prints) put mode 1 at 1e-13 of the mesh's
+    # largest eigenvalue and a round-off bound dropped it (11.84, 38.37, 80.05 Hz came out
+    # as modes 1-3); a 1000 m beam's modes lie below 0.01 Hz and 28 of 30 were dropped
+    from models.beam import Beam, assemble
+    from models.space import PAPER_BEAM
+    from models.transfer import transfer_frequencies
+
+    paper = Beam(**PAPER_BEAM)
+    beam, n_el, n = {
+        "heavy tip mass": (paper.with_mass(paper.length, 234 * paper.mass), 120, 3),
+        "1000 m beam": (Beam(1000.0, 0.05, 0.05, 70e9, 2700.0), 60, 30),
+        "free-free, soft spring": (Beam(1.0, 0.02, 0.005, 70e9, 2700.0, left="free",
+                                        right="free").with_spring(0.3, 50.0), 40, 5),
+    }[case]
+    f, phi = assemble(beam, n_el).modes(n)
+    assert f.size == phi.shape[1] == n
+    exact = transfer_frequencies(beam, min(n, 8))
+    assert f[:exact.size] == pytest.approx(exact, rel=2e-4)  # FE error of mode 8 on 60
+    assert np.all(np.diff(f) > 0)

@@ -63,7 +63,7 @@ def test_forty_roots_of_every_end_pair(left, right, solver):
 
 def _fe_frequencies(beam, n, elements=480):
     fe = assemble(beam, elements)
-    return modal_analysis(fe.K, fe.M, n)[0]
+    return fe.modes(n)[0]
 
 
 # masses, springs, steps and axial load: no closed form for most; the FE converges as h^4
@@ -149,7 +149,7 @@ def test_high_mode_shapes_agree_between_solvers_and_with_fe():
     transfer = np.column_stack([transfer_mode_shape(beam, fi, x) for fi in f])
     assert np.max(abs(closed - transfer)) < 1e-8
     fe = assemble(beam, 480)
-    _, phi = modal_analysis(fe.K, fe.M, N)
+    _, phi = fe.modes(N)
     assert np.min(np.diag(mac(closed, fe.interpolation(x) @ phi))) > 0.999
 
 

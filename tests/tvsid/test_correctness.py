@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from models.beam import Beam, assemble, fe_modal_data
+from models.measured.io import write_modal
 from models.modal import ModalData, corrupt
 from models.space import PAPER_BEAM, SENSOR_FRACTIONS
 from models.transfer import transfer_frequencies, transfer_modal_data
@@ -67,21 +68,19 @@ def test_a_diagnosed_local_stiffness_loss_goes_through_parameter_identification(
     assert out.apriori_beam.segments and out.estimate.parameters
 
 
-def test_a_beam_in_millimetres_is_warned_about(tmp_path, caplog):
-    from models.measured.io import read_beam
-
+def test_a_beam_in_millimetres_is_refused_as_one(tmp_path):
+    # the noise estimated off a 1000-fold misfit had answered "none (p = 0.47)"
     spec = tmp_path / "beam.toml"
     spec.write_text('[beam]\nlength = 1200\nwidth = 19\nheight = 4.8\n'
                     'youngs_modulus = 69e9\ndensity = 2710\n')
-    with caplog.at_level(logging.WARNING, logger="models.measured.io"):
-        read_beam(spec)
-    assert "look like millimetres" in caplog.text
-    caplog.clear()
-    spec.write_text(spec.read_text().replace("1200", "1.2").replace("19", "0.019")
-                    .replace("4.8", "0.0048"))
-    with caplog.at_level(logging.WARNING, logger="models.measured.io"):
-        read_beam(spec)
-    assert "millimetres" not in caplog.text
+    truth = Beam(1.2, 0.019, 0.0048, 69.4e9, 2705.0).with_mass(1.2, 0.06)
+    write_modal(corrupt(transfer_modal_data(truth, 5, np.linspace(0, 1.2, 7)), 2, seed=1),
+                tmp_path / "m.json")
+    run = subprocess.run([sys.executable, "-m", "tvsid", "gap", "--beam", str(spec),
+                          "--measured", str(tmp_path / "m.json")], capture_output=True,
+                         text=True)
+    assert run.returncode == 2 and len(run.stderr.strip().splitlines()) == 1, run.stderr
+    assert "millimetres?" in run.stderr and "factor 2" in run.stderr
 
 
 def test_paper_help_prints_without_a_traceback():

@@ -237,3 +237,21 @@ def test_a_journal_another_tracker_creates_meanwhile_is_left_alone(tmp_path, mon
     with pytest.raises(JournalError, match="another tracker created this journal"):
         Journal(j, {"tvsid_journal": 1, "space": "beam"})
     assert j.read_text() == theirs
+
+
+def test_a_header_whose_line_end_was_torn_off_is_completed_not_cut(stream, tmp_path):
+    # --resume cut the newline-less header as a torn record, wrote epochs without it,
+    # and every later --resume refused the file as no journal
+    j = tmp_path / "j.jsonl"
+    full = _track(stream, j)
+    header = _lines(j)[0]
+    j.write_text(header.rstrip("\n"))  # killed right after the header, before its "\n"
+    more = _track(stream, j, resume=True)
+    assert [r["epoch"] for r in more] == [1, 2, 3]
+    assert _lines(j)[0] == header and len(_lines(j)) == 4
+    assert [r["model"] for r in more] == [r["model"] for r in full]
+    assert _track(stream, j, resume=True) == []  # and it goes on resuming
+    j.write_text(header[: len(header) // 2])  # cut inside: no header, no journal
+    with pytest.raises(JournalError, match="not a tvsid journal"):
+        _track(stream, j, resume=True)
+    assert j.read_text() == header[: len(header) // 2]
