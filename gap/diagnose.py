@@ -232,6 +232,7 @@ def _check(nominal, measured, holdout, noise_freq, noise_shape, effects, library
         if value is not None and not (math.isfinite(value) and value > 0):
             raise DiagnosisError(f"{name} must be a positive finite fraction (the gap is "
                                  f"measured in units of the noise), got {value!r}")
+    measured.check_layout(nominal.length)
     n = measured.n_modes
     if n < 3:  # nothing to hold out: the evidence alone decides
         if holdout:
@@ -245,9 +246,6 @@ def _check(nominal, measured, holdout, noise_freq, noise_shape, effects, library
     warning = measured.unresolvable_warning()
     if warning:
         log.warning(warning)
-    if measured.positions.min() < -1e-9 or measured.positions.max() > nominal.length * (1 + 1e-9):
-        raise DiagnosisError(f"{measured.source}: sensor positions lie outside the beam "
-                             f"[0, {nominal.length:g}] m")
     h = max(1, math.ceil(n / 3)) if holdout is None else int(holdout)
     if not 1 <= h <= n - 2:
         raise DiagnosisError(f"holdout must leave at least two training modes: 1..{n - 2}, "

@@ -30,6 +30,14 @@ __all__ = [
 ]
 
 
+# two sensors closer than this fraction of the beam measure one deflection (a shape's
+# relative change between them is below 1e-4 of its peak, under any noise an instrument
+# gives); two frequencies closer than this relative spacing are one mode given twice (a
+# UFF header keeps 6 significant digits; no frequency estimate resolves 1e-6)
+SENSOR_RESOLUTION = 1e-4
+FREQUENCY_RESOLUTION = 1e-6
+
+
 class ModalDataError(ValueError):
     """Modal data that cannot be used; the message names the source and the problem."""
 
@@ -84,10 +92,14 @@ class ModalData:
             raise ModalDataError(f"{src}: frequencies must be positive (Hz), got {f.tolist()}")
         if np.any(np.diff(f) < 0):
             raise ModalDataError(f"{src}: frequencies must be sorted ascending, got {f.tolist()}")
-        if np.any(np.diff(f) == 0):
-            i = int(np.flatnonzero(np.diff(f) == 0)[0])
-            raise ModalDataError(f"{src}: modes {i + 1} and {i + 2} have the same frequency "
-                                 f"{f[i]:.6g} Hz; a beam's modes have distinct frequencies")
+        close = np.diff(f) <= FREQUENCY_RESOLUTION * f[1:]
+        if np.any(close):
+            i = int(np.flatnonzero(close)[0])
+            same = ("have the same frequency" if f[i] == f[i + 1] else
+                    f"lie {f[i + 1] - f[i]:.3g} Hz apart, within {FREQUENCY_RESOLUTION:g} of "
+                    f"each other (one mode given twice?), at")
+            raise ModalDataError(f"{src}: modes {i + 1} and {i + 2} {same} {f[i]:.6g} Hz; a "
+                                 f"beam's modes have distinct frequencies")
         object.__setattr__(self, "frequencies_hz", _frozen(f))
         if self.positions is not None:
             x = np.asarray(self.positions, dtype=float).ravel()
@@ -119,6 +131,12 @@ class ModalData:
                 raise ModalDataError(f"{src}: damping ratios must be {f.size} finite values "
                                      f">= 0, got {z.tolist()}")
             object.__setattr__(self, "damping_ratios", _frozen(z))
+        if self.positions is not None and np.any(np.diff(self.positions) < 0):
+            # sensors in any order (a roving test's files): sorted, with their shape rows
+            order = np.argsort(self.positions, kind="stable")
+            object.__setattr__(self, "positions", _frozen(self.positions[order]))
+            if self.shapes is not None:
+                object.__setattr__(self, "shapes", _frozen(self.shapes[order]))
         for name in ("frequency_std", "shape_std"):
             v = getattr(self, name)
             if v is None:
@@ -161,6 +179,29 @@ class ModalData:
         return all(same(getattr(self, k), getattr(other, k)) for k in
                    ("frequencies_hz", "shapes", "positions", "damping_ratios",
                     "frequency_std", "shape_std"))
+
+    def check_layout(self, length):
+        """The sensors can carry these shapes on a beam of ``length`` (m): on the beam, at
+        least two where shapes are given, and no two closer than ``SENSOR_RESOLUTION``
+        of it (there they measure one deflection twice); else a ModalDataError."""
+        x = self.positions
+        if x is None:
+            return
+        if x.min() < -1e-9 * length or x.max() > length * (1 + 1e-9):
+            raise ModalDataError(f"{self.source}: sensor positions {x.min():.6g}..{x.max():.6g}"
+                                 f" m lie outside the beam [0, {length:.6g}] m")
+        if self.shapes is None:
+            return
+        if x.size < 2:
+            raise ModalDataError(f"{self.source}: shapes at one sensor carry no shape (each "
+                                 f"mode's is a sign); give shapes at two sensors or more, or "
+                                 f"leave 'shapes' out for frequencies alone")
+        gap = float(np.min(np.diff(x)))
+        if gap < SENSOR_RESOLUTION * length:
+            i = int(np.argmin(np.diff(x)))
+            raise ModalDataError(f"{self.source}: sensors at {x[i]:.6g} and {x[i + 1]:.6g} m "
+                                 f"are {gap:.3g} m apart, closer than {SENSOR_RESOLUTION:g} of "
+                                 f"the beam: one deflection measured twice, not a shape")
 
     def unresolvable_warning(self):
         """A sentence when the shapes cannot tell every mode apart (more modes than

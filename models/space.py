@@ -186,11 +186,14 @@ def estimate_tip_mass(frame, call_next, measured):
 
 
 def _features(positions, shapes):
-    """Mode-1 peak and mode-2 node positions from shapes at sensors (cubic spline)."""
+    """Mode-1 peak and (given two modes) mode-2 node positions from shapes at sensors
+    (cubic spline)."""
     fine = np.linspace(positions[0], positions[-1], 2001)
     s1 = CubicSpline(positions, shapes[:, 0])(fine)
-    s2 = CubicSpline(positions, shapes[:, 1])(fine)
     peak = fine[np.argmax(abs(s1))]
+    if shapes.shape[1] < 2:  # one mode: its peak alone
+        return np.array([peak])
+    s2 = CubicSpline(positions, shapes[:, 1])(fine)
     inner = slice(int(0.1 * fine.size), int(0.9 * fine.size))
     z = fine[inner][np.argmin(abs(s2[inner]))]
     return np.array([peak, z])
@@ -229,7 +232,7 @@ def estimate_supported_mass(beam, measured, *, grid=37, n_elements=40):
             md = fe_modal_data(assemble(base.with_mass(x, mass), n_elements), n_f,
                                measured.positions)
         cost = np.sum((md.frequencies_hz[1:] / f_meas[1:n_f] - 1) ** 2)
-        cost += np.sum((_features(md.positions, md.shapes) / L - want) ** 2)
+        cost += np.sum((_features(md.positions, md.shapes[:, :want.size]) / L - want) ** 2)
         return cost, mass
 
     costs = [trial(x)[0] for x in xs]

@@ -61,12 +61,7 @@ def check_sensors(root, measured):
     if warning:
         log.warning(warning)
     if measured.positions is not None:
-        length = root.get("length")
-        x = measured.positions
-        if x.min() < -1e-9 * length or x.max() > length * (1 + 1e-9):
-            raise ModalDataError(f"{measured.source}: sensor positions "
-                                 f"{x.min():.4g}..{x.max():.4g} m lie outside the beam "
-                                 f"[0, {length:.4g}] m")
+        measured.check_layout(root.get("length"))
 
 
 def check_plausible(kb, measured):

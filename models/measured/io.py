@@ -57,22 +57,32 @@ def write_modal(modal, path):
 
 
 # -- JSON ---------------------------------------------------------------------------------
-def _booleans(x):
-    """Whether nested lists ``x`` hold a JSON true/false (which numpy reads as 1/0)."""
+_ALL_NUMBERS = object()
+
+
+def _not_a_number(x):
+    """The first leaf of nested lists ``x`` that is no JSON number: a true/false (which
+    numpy reads as 1/0), a string (which it parses: "4.8" would pass as 4.8), a null;
+    else ``_ALL_NUMBERS``."""
     stack = [x]
     while stack:
         y = stack.pop()
-        if isinstance(y, bool):
-            return True
         if isinstance(y, list):
             stack.extend(y)
-    return False
+        elif isinstance(y, bool) or not isinstance(y, int | float):
+            return y
+    return _ALL_NUMBERS
 
 
 def _numbers(x, where, path, ndim):
-    if _booleans(x):
-        raise ModalDataError(f"{path}: '{where}' must be numbers, got true/false in "
+    kind = "list" if ndim == 1 else "list of lists"
+    if not isinstance(x, list):
+        raise ModalDataError(f"{path}: '{where}' must be a {kind} of numbers, got "
                              f"{json.dumps(x)[:80]}")
+    bad = _not_a_number(x)
+    if bad is not _ALL_NUMBERS:
+        raise ModalDataError(f"{path}: '{where}' must be numbers, got "
+                             f"{json.dumps(bad)[:40]} in {json.dumps(x)[:80]}")
     try:
         a = np.array(x, dtype=float)
     except (TypeError, ValueError):
