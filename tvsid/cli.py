@@ -4,7 +4,10 @@ import argparse
 import json
 import logging
 import math
+import os
 import sys
+import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 
 from .errors import UsageError
@@ -58,10 +61,53 @@ def _count(text):
     return n
 
 
-def _folder_for_output(path, flag):
-    """``path`` can be made a folder of pictures: it is one, or nothing is there yet."""
-    if path is not None and Path(path).exists() and not Path(path).is_dir():
-        raise UsageError(f"{flag} {path}: not a folder (a file of that name exists)")
+@contextmanager
+def _pictures(path, flag="--plot"):
+    """The folder ``path`` made ready for pictures before the computation that fills it:
+    it is a folder (or can be made one) that can be written, else a UsageError now, not
+    after the work.  When the command fails or is interrupted, the pictures it began and the
+    folders it made are removed; a folder it made and left empty is removed too."""
+    if path is None:
+        yield
+        return
+    p = Path(path)
+    missing, q = [], p
+    while not (q.exists() or q.is_symlink()):
+        missing.append(q)
+        q = q.parent
+    if not q.is_dir():
+        raise UsageError(f"{flag} {path}: not a folder (a file of that name exists)" if q == p
+                         else f"{flag} {path}: not a folder ({q} is a file)")
+    created = []
+    try:
+        for d in reversed(missing):
+            d.mkdir()
+            created.append(d)
+        tempfile.TemporaryFile(dir=p).close()
+    except OSError as exc:
+        _remove_made(created)
+        raise UsageError(f"{flag} {path}: cannot write pictures there "
+                         f"({exc.strerror or exc})") from None
+    before = set(p.iterdir())
+    done = False
+    try:
+        yield
+        done = True
+    finally:
+        if not done:
+            for new in set(p.iterdir()) - before:
+                if new.is_file() or new.is_symlink():
+                    new.unlink(missing_ok=True)
+        _remove_made(created)
+
+
+def _remove_made(folders):
+    """Remove the ``folders`` this run made (deepest first) where they are empty."""
+    for d in reversed(folders):
+        try:
+            d.rmdir()
+        except OSError:  # not empty: pictures of a run that succeeded
+            break
 
 
 def _file_for_output(path, flag, suffixes):
@@ -88,8 +134,8 @@ def _band(args):
 def _demo(args):
     from .demo import format_demo, run_demo
 
-    _folder_for_output(args.plot, "--plot")
-    result = run_demo(plots=args.plot)
+    with _pictures(args.plot):
+        result = run_demo(plots=args.plot)
     print(f"tvsid demo: plots written to {args.plot}", file=sys.stderr)
     return result, format_demo
 
@@ -107,12 +153,12 @@ PAPER = {"fig8": "first frequencies and cantilever mode of Fig. 8",
 def _paper(args):
     from . import paper
 
-    _folder_for_output(args.plot, "--plot")
     if args.item == "fig8":
         result, text = paper.fig8(), paper.format_fig8
     elif args.item == "fig10":
-        result, text = paper.fig10(trials=args.trials or 20), paper.format_fig10
-        plot = paper.plot_fig10(result, args.plot or "tvsid-paper")
+        with _pictures(args.plot or "tvsid-paper"):
+            result, text = paper.fig10(trials=args.trials or 20), paper.format_fig10
+            plot = paper.plot_fig10(result, args.plot or "tvsid-paper")
         print(f"tvsid paper fig10: bar chart written to {plot}", file=sys.stderr)
     elif args.item == "theory":
         result, text = paper.theory(trials=args.trials or 20), paper.format_theory
@@ -128,15 +174,15 @@ def _gap(args):
     from .distributed import executor
     from .gapreport import format_diagnosis, plot_diagnosis
 
-    _folder_for_output(args.plot, "--plot")
-    beam = read_beam(args.beam)
-    measured = _read_measured(args.measured, args)
-    with executor(args.scheduler, args.workers) as ex:
-        d = diagnose(beam, measured, holdout=args.holdout, noise_freq=args.noise_freq,
-                     noise_shape=args.noise_shape, alpha=args.alpha, executor=ex)
-    if args.plot:
-        path = plot_diagnosis(d, args.plot)
-        print(f"tvsid gap: plots written to {path}", file=sys.stderr)
+    with _pictures(args.plot):
+        beam = read_beam(args.beam)
+        measured = _read_measured(args.measured, args)
+        with executor(args.scheduler, args.workers) as ex:
+            d = diagnose(beam, measured, holdout=args.holdout, noise_freq=args.noise_freq,
+                         noise_shape=args.noise_shape, alpha=args.alpha, executor=ex)
+        if args.plot:
+            path = plot_diagnosis(d, args.plot)
+            print(f"tvsid gap: plots written to {path}", file=sys.stderr)
     return d, format_diagnosis
 
 
@@ -249,14 +295,15 @@ def _track(args):
                 print(line, file=sys.stderr)
             held.clear()
         if args.json:
-            print(json.dumps(rec), flush=True)
+            _stdout(json.dumps(rec))
         elif "error" not in rec:
             who = f"{name:<12} " if name is not None else ""
             prob = (rec.get("probabilities") or {}).get(rec["model"])
             p = "" if prob is None else f" P={prob:.2f}"
-            tqdm.write(f"{who}{rec['epoch']:>3} {Path(path).name:<30} {rec['model']:<24} "
-                       f"J={rec['J']:.4g}{p} C={rec['evaluations']} "
-                       f"{'searched' if rec['searched'] else 'kept'}", file=sys.stdout)
+            with tqdm.external_write_mode(file=sys.stdout):
+                _stdout(f"{who}{rec['epoch']:>3} {Path(path).name:<30} {rec['model']:<24} "
+                        f"J={rec['J']:.4g}{p} C={rec['evaluations']} "
+                        f"{'searched' if rec['searched'] else 'kept'}")
 
     def flush():
         for line in held:
@@ -318,13 +365,13 @@ def _modes(args):
     from .modesreport import format_extraction, plot_extraction
 
     _file_for_output(args.out, "--out", (".uff", ".unv", ".json"))
-    _folder_for_output(args.plot, "--plot")
-    e = extract(read_frf(args.frf, direction=args.direction), args.band, args.modes)
-    if args.plot:  # the pictures first: a failure there leaves no --out file behind
-        plot_extraction(e, args.plot)
-        print(f"tvsid modes: plots written to {Path(args.plot)}", file=sys.stderr)
-    if args.out:
-        write_modal(e.modal, args.out)
+    with _pictures(args.plot):
+        e = extract(read_frf(args.frf, direction=args.direction), args.band, args.modes)
+        if args.plot:  # the pictures first: a failure there leaves no --out file behind
+            plot_extraction(e, args.plot)
+            print(f"tvsid modes: plots written to {Path(args.plot)}", file=sys.stderr)
+        if args.out:
+            write_modal(e.modal, args.out)
         print(f"tvsid modes: {e.modal.n_modes} modes written to {args.out}", file=sys.stderr)
     return e, format_extraction
 
@@ -532,6 +579,30 @@ def build_parser():
     return parser
 
 
+class _StdoutClosed(Exception):
+    """Whoever read standard output has gone (``tvsid track --json | head -n 1``)."""
+
+
+def _stdout(text):
+    """``text`` and a line end on standard output, flushed; a reader that has gone ends
+    the command quietly, a write that fails (a full disk) in one line."""
+    try:
+        print(text, flush=True)
+    except BrokenPipeError:
+        raise _StdoutClosed from None
+    except OSError as exc:
+        raise UsageError(f"cannot write to standard output ({exc.strerror or exc})") from None
+
+
+def _silence_stdout():
+    """Standard output onto /dev/null, so the interpreter's last flush raises nothing."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # not a file descriptor (a test's buffer)
+        pass
+
+
 def emit(result, formatter, fmt):
     """Print a command's result on stdout: JSON (``fmt`` "json"; a result object's
     ``to_dict()``) or the formatter's text.  ``result`` None: printed already."""
@@ -539,9 +610,9 @@ def emit(result, formatter, fmt):
         return
     if fmt == "json":
         data = result.to_dict() if hasattr(result, "to_dict") else result
-        print(json.dumps(data, indent=1, default=str))
+        _stdout(json.dumps(data, indent=1, default=str))
     else:
-        print(formatter(result))
+        _stdout(formatter(result))
 
 
 def main(argv=None):
@@ -552,27 +623,38 @@ def main(argv=None):
         return stop.code
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         stream=sys.stderr, format="%(levelname)s %(name)s: %(message)s")
+    for handler in logging.getLogger().handlers:  # libraries that set their own loggers'
+        handler.setLevel(logging.INFO if args.verbose else logging.WARNING)  # levels (Dask)
     try:
         _band(args)
         result, formatter = args.run(args)
         emit(result, formatter, "json" if args.json else "text")
         return 0
-    except _input_errors() as exc:  # bad input, never a programming error: one line
-        print(f"tvsid {args.command}: {exc}", file=sys.stderr)
-        return 2
     except KeyboardInterrupt:
         print(f"tvsid {args.command}: interrupted", file=sys.stderr)
         return 130
+    except _StdoutClosed:
+        _silence_stdout()
+        return 141  # as a shell reports a command ended by SIGPIPE
+    except Exception as exc:
+        if not isinstance(exc, _input_errors()):
+            raise  # a programming error stays visible
+        print(f"tvsid {args.command}: {exc}", file=sys.stderr)  # bad input: one line
+        return 2
+
+
+# the project's own error types of bad input, by module: an error of one was raised by it,
+# so it is imported already (importing them here would import numpy inside a handler,
+# where a second Ctrl-C lands as a traceback)
+_INPUT_ERRORS = (("frames", "FrameError"), ("models.modal", "ModalDataError"),
+                 ("paramid", "ParamIdError"), ("gap.diagnose", "DiagnosisError"))
 
 
 def _input_errors():
     """The project's own error types of bad input (a programming error stays visible)."""
-    from frames import FrameError
-    from gap.diagnose import DiagnosisError
-    from models.modal import ModalDataError
-    from paramid import ParamIdError
-
-    return (UsageError, FrameError, ModalDataError, ParamIdError, DiagnosisError)
+    found = [getattr(sys.modules[m], n) for m, n in _INPUT_ERRORS
+             if m in sys.modules and hasattr(sys.modules[m], n)]
+    return (UsageError, *found)
 
 
 if __name__ == "__main__":

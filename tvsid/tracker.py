@@ -229,9 +229,21 @@ class Journal:
         self.records.append(record)
 
     def _append(self, record):
-        self._fh.write((json.dumps(record, default=_plain) + "\n").encode("utf-8"))
-        self._fh.flush()
-        os.fsync(self._fh.fileno())
+        line = (json.dumps(record, default=_plain) + "\n").encode("utf-8")
+        size = os.fstat(self._fh.fileno()).st_size
+        try:
+            self._fh.write(line)
+            self._fh.flush()
+            os.fsync(self._fh.fileno())
+        except OSError as exc:  # a full disk, say: the journal stays as it was, resumable
+            try:
+                self._fh = _reopened(self._fh, self.path)
+                os.truncate(self.path, size)
+            except OSError:
+                pass  # a torn last line, which --resume redoes
+            raise JournalError(f"{self.path}: cannot write the journal ({exc.strerror or exc});"
+                               f" tracking stopped after epoch {len(self.records)}, and "
+                               f"--resume continues it") from None
 
     def close(self):
         if not self._fh.closed:
@@ -437,6 +449,22 @@ class Tracker:
         return record
 
 
+def _reopened(fh, path):
+    """``fh`` (whose buffer holds a write that failed) closed without flushing it, and
+    ``path`` opened again for appending, under the lock again."""
+    try:
+        os.close(fh.fileno())  # the descriptor, not the buffered object: nothing flushed
+    except OSError:
+        pass
+    try:
+        fh.close()
+    except OSError:
+        pass
+    new = open(path, "ab")
+    fcntl.flock(new.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+    return new
+
+
 def _plain(x):
     try:
         return float(x)
@@ -479,6 +507,8 @@ def track_files(files, *, read, journal=None, resume=False, executor=None, on_ep
             else:
                 try:
                     rec = tracker.step(measured, file=str(path), source=source)
+                except JournalError:  # the journal cannot be written: the run stops
+                    raise
                 except Exception as exc:  # noqa: BLE001 - one epoch's failure, journaled
                     log.error("%s: epoch failed: %s: %s", path, type(exc).__name__, exc)
                     rec = tracker.skip(str(path), f"{type(exc).__name__}: {exc}",
