@@ -380,7 +380,11 @@ class KnowledgeBase:
 
     def load_dict(self, data, *, source="<data>"):
         """Add frames from :meth:`to_dict` data; all or nothing (see :meth:`load`)."""
-        plan = _check(data, source, self)
+        try:
+            plan = _check(data, source, self)
+        except RecursionError:  # a value nested deeper than any frame's slot holds
+            raise KnowledgeBaseError(f"{source}: a value is nested too deeply to "
+                                     f"check") from None
         made = []
         try:
             for name, parents, slots, methods in plan:
@@ -459,6 +463,9 @@ def _check_toml(data, path):
 
 
 def _read(path):
+    if path.exists() and not path.is_file():  # a FIFO's read would wait forever
+        raise KnowledgeBaseError(f"{path}: not a regular file, expected a knowledge-base "
+                                 f"file")
     try:
         raw = path.read_bytes()
     except OSError as exc:
@@ -470,6 +477,9 @@ def _read(path):
             return tomllib.loads(raw.decode("utf-8"))
     except (ValueError, UnicodeDecodeError) as exc:
         raise KnowledgeBaseError(f"{path}: not valid {path.suffix[1:].upper()} ({exc})") from None
+    except RecursionError:
+        raise KnowledgeBaseError(f"{path}: not a knowledge base (nested too deeply to "
+                                 f"read)") from None
     raise KnowledgeBaseError(f"{path}: unknown knowledge-base format {path.suffix!r}; "
                              f"expected .json or .toml")
 

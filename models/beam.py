@@ -35,6 +35,8 @@ __all__ = [
 ]
 
 END_CONDITIONS = ("clamped", "pinned", "free", "sliding")
+# dense matrices: 5000 elements are 10,002 DOFs, 800 MB per matrix; 10^6 asked for 29 TB
+MAX_ELEMENTS = 5000
 
 
 def cowper_shear_coefficient(poisson_ratio):
@@ -99,9 +101,19 @@ class Beam:
     def __post_init__(self):
         for name in ("length", "width", "height", "youngs_modulus", "density"):
             _check_positive(name, getattr(self, name))
-        # the frequency scale sqrt(EI / m) / L^2 (rad/s) must leave room for the squares
-        # the solvers take of omega^2 (up to a thousand modes): 1e308 Pa overflowed there
-        w0 = math.sqrt(self.EI / self.mass_per_length) / self.length**2
+        # the section and the frequency scale sqrt(EI / m) / L^2 (rad/s) must be normal
+        # floats that leave room for the squares the solvers take of omega^2 (up to a
+        # thousand modes): 1e308 Pa overflowed there, a width of 4.9e-324 m divided by 0
+        section = (self.area, self.second_moment, self.EI, self.mass_per_length)
+        if not all(1e-300 < v < 1e300 for v in section):
+            raise ValueError(f"beam width {self.width:g} m, height {self.height:g} m, "
+                             f"youngs_modulus {self.youngs_modulus:g} Pa and density "
+                             f"{self.density:g} kg/m^3 give a section beyond what floating "
+                             f"point can hold")
+        try:
+            w0 = math.sqrt(self.EI / self.mass_per_length) / self.length**2
+        except OverflowError:  # a length of 1e308 m
+            w0 = 0.0
         if not 1e-60 < w0 < 1e60:
             raise ValueError(f"beam youngs_modulus {self.youngs_modulus:g} Pa, density "
                              f"{self.density:g} kg/m^3 and dimensions give a frequency scale "
@@ -498,8 +510,10 @@ def assemble(beam, n_elements=40, *, theory="euler", lumped=False, nodes=None):
     """
     if theory not in ("euler", "timoshenko"):
         raise ValueError(f"theory must be 'euler' or 'timoshenko', got {theory!r}")
-    if not isinstance(n_elements, numbers.Integral) or n_elements < 1:
-        raise ValueError(f"n_elements must be a positive integer, got {n_elements!r}")
+    if (not isinstance(n_elements, numbers.Integral) or isinstance(n_elements, bool)
+            or not 1 <= n_elements <= MAX_ELEMENTS):
+        raise ValueError(f"n_elements must be a whole number from 1 to {MAX_ELEMENTS} (the "
+                         f"matrices are dense), got {n_elements!r}")
     n_elements = int(n_elements)
     if nodes is None:
         nodes = _mesh(beam, n_elements)

@@ -36,6 +36,9 @@ __all__ = [
 # UFF header keeps 6 significant digits; no frequency estimate resolves 1e-6)
 SENSOR_RESOLUTION = 1e-4
 FREQUENCY_RESOLUTION = 1e-6
+# a mode shape's largest magnitude (its scale is free): within this range its squares and
+# their sums stay normal floats (1e200 overflowed to inf, 1e-300 underflowed to 0)
+SHAPE_RANGE = (1e-100, 1e100)
 
 
 class ModalDataError(ValueError):
@@ -121,6 +124,14 @@ class ModalData:
             if zero.size:
                 raise ModalDataError(f"{src}: the shape of mode {zero[0] + 1} is zero at every "
                                      f"sensor")
+            peak = np.max(abs(s), axis=0)
+            odd = np.flatnonzero((peak < SHAPE_RANGE[0]) | (peak > SHAPE_RANGE[1]))
+            if odd.size:
+                j = int(odd[0])
+                raise ModalDataError(f"{src}: the shape of mode {j + 1} peaks at {peak[j]:.3g}, "
+                                     f"outside {SHAPE_RANGE[0]:g}..{SHAPE_RANGE[1]:g}; a shape's "
+                                     f"scale is free, so give it near 1 (its squares "
+                                     f"overflow or underflow in the fits)")
             if self.positions is not None and self.positions.size != s.shape[0]:
                 raise ModalDataError(f"{src}: {s.shape[0]} shape rows but "
                                      f"{self.positions.size} positions")

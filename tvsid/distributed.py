@@ -17,6 +17,8 @@ from __future__ import annotations
 import asyncio
 import logging
 import re
+import signal
+import threading
 from contextlib import contextmanager
 
 from .errors import UsageError
@@ -101,19 +103,43 @@ def executor(scheduler=None, workers=None):
                              f"({exc})") from None
         cluster = None
     else:
-        # no dashboard: Dask's HTTP server on a free loopback port, never 8787
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address="127.0.0.1:0", scheduler_kwargs={
-                                   "dashboard": False})
+        # no dashboard: Dask's HTTP server on a free loopback port, never 8787.  The
+        # worker processes start with Ctrl-C ignored, a disposition a child keeps (a
+        # blocked mask is not kept by multiprocessing's spawn): the terminal sends it to
+        # the whole process group, and workers interrupted mid-task print tracebacks of
+        # their own; this process stops them instead.  A Ctrl-C in the second the
+        # cluster takes to start is therefore not seen
+        main_thread = threading.current_thread() is threading.main_thread()
+        interrupt = signal.getsignal(signal.SIGINT) if main_thread else None
+        if main_thread:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                   dashboard_address="127.0.0.1:0",
+                                   scheduler_kwargs={"dashboard": False},
+                                   silence_logs=logging.INFO if log.isEnabledFor(
+                                       logging.INFO) else logging.ERROR)
+        finally:
+            if main_thread:
+                signal.signal(signal.SIGINT, interrupt)
         try:
             client = Client(cluster, set_as_default=False)
         except BaseException:
-            cluster.close()
+            _quietly(cluster.close)
             raise
     log.info("running on %s", client)
     try:
         yield client.get_executor()
     finally:
-        client.close()
+        _quietly(client.close)
         if cluster is not None:
-            cluster.close()
+            _quietly(cluster.close)
+
+
+def _quietly(close):
+    """Shut a client or cluster down; a second Ctrl-C or a worker already gone while it
+    closes is no reason for a traceback (the command's own outcome is reported)."""
+    try:
+        close()
+    except BaseException as exc:  # noqa: BLE001 - shutting down, whatever happened
+        log.debug("closing Dask: %s: %s", type(exc).__name__, exc)

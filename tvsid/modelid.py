@@ -61,20 +61,29 @@ def check_sensors(root, measured):
     if warning:
         log.warning(warning)
     if measured.positions is not None:
-        measured.check_layout(root.get("length"))
+        length = root.get("length")
+        if isinstance(length, bool) or not isinstance(length, int | float) or not length > 0:
+            raise KnowledgeBaseError(f"model space root {root.name!r}: length must be a "
+                                     f"positive number (m), got {length!r}")
+        measured.check_layout(length)
 
 
-def check_plausible(kb, measured):
-    """The measurement is of a structure the space models: some frequency of it lies
-    within a factor 2 of the same mode of some model (each at its prototype values), else a
-    ModalDataError naming the likely cause (:func:`models.modal.scale_mismatch`): a
-    noise estimated off a 1000-fold misfit would otherwise call a model exact."""
+def check_plausible(kb, measured, space="beam"):
+    """Every model of the space has a response, and the measurement is of a structure
+    the space models: some frequency of it lies within a factor 2 of the same mode of
+    some model (each at its prototype values), else a ModalDataError naming the likely
+    cause (:func:`models.modal.scale_mismatch`): a noise estimated off a 1000-fold misfit
+    would otherwise call a model exact.  A model whose slots make no beam (a length
+    "long", an end "glued", a million elements) is a KnowledgeBaseError naming it."""
     model_hz = []
     for frame in kb:
         try:
             md = _response(frame, "modal", measured)
-        except Exception:  # noqa: BLE001 - an abstract frame of a user's space has none
+        except SlotMissing:  # an abstract frame (no ends yet) has no response
             continue
+        except (TypeError, ValueError, ArithmeticError, MemoryError) as exc:
+            raise KnowledgeBaseError(f"{space}: model {frame.name!r} has no response: "
+                                     f"{str(exc)[:200]}") from None
         if isinstance(md, ModalData):
             model_hz.append(md.frequencies_hz.tolist())
     factor = scale_mismatch(measured.frequencies_hz, model_hz)
@@ -385,7 +394,7 @@ def identify_model(measured, space="beam", *, strategy="best-first",
     kb = kb if kb is not None else load_space(space)
     root = root_of(kb)
     check_sensors(root, measured)
-    check_plausible(kb, measured)
+    check_plausible(kb, measured, space)
     net = space_net(kb)
     if kind == "chi2":
         if noise is None:

@@ -155,6 +155,9 @@ class Journal:
     def __init__(self, path, header, *, resume=False):
         self.path = Path(path)
         self.records = []
+        if self.path.exists() and not self.path.is_file():  # a FIFO: never opened
+            raise JournalError(f"{self.path}: not a regular file (a folder, a FIFO or a "
+                               f"device); a journal is a file")
         if self.path.exists() and not resume:
             raise JournalError(f"{self.path}: exists; --resume continues it (if it is this "
                                f"run's journal), or give another --journal to start anew")

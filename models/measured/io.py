@@ -37,7 +37,7 @@ def read_modal(path, **options):
     modes extracted by :func:`models.measured.ema.extract_modes`; ``band`` and ``n_modes`` are
     passed on.
     """
-    path = Path(path)
+    path = regular_file(path)
     suffix = path.suffix.lower()
     if suffix in UFF_SUFFIXES:
         return read_uff(path, **options)
@@ -93,8 +93,21 @@ def _numbers(x, where, path, ndim):
     return a
 
 
+def regular_file(path):
+    """``path`` is a regular file, or a ModalDataError: a folder named like a file, a FIFO
+    (whose read would wait for a writer forever) or a device is no measurement."""
+    path = Path(path)
+    if not path.exists():
+        raise ModalDataError(f"{path}: cannot read (no such file)")
+    if not path.is_file():
+        what = "a folder" if path.is_dir() else "not a regular file (a FIFO or a device)"
+        raise ModalDataError(f"{path}: {what}, expected a file")
+    return path
+
+
 def _parse(path, parse, kind):
     """Read and parse a text file; errors name the file."""
+    regular_file(path)
     try:
         return parse(Path(path).read_text(encoding="utf-8"))
     except OSError as exc:

@@ -30,6 +30,9 @@ def read_sets(path):
     path = Path(path)
     if not path.exists():
         raise ModalDataError(f"{path}: cannot read (no such file)")
+    if not path.is_file():  # a folder named d.uff; a FIFO, whose read waits forever
+        what = "a folder" if path.is_dir() else "not a regular file (a FIFO or a device)"
+        raise ModalDataError(f"{path}: {what}, expected a UFF file")
     if path.stat().st_size == 0:
         raise ModalDataError(f"{path}: empty file")
     blocks = check_complete(path)
