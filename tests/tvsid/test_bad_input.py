@@ -7,6 +7,7 @@ left behind or modified.
 """
 
 import json
+import os
 import re
 import warnings
 from pathlib import Path
@@ -43,6 +44,9 @@ def good(tmp_path_factory):
 
     d = tmp_path_factory.mktemp("good")
     (d / "beam.toml").write_text(BEAM_TOML)
+    from models.space import beam_space
+
+    beam_space().save(d / "kb.toml")
     beam = Beam(1.2, 0.019, 0.0048, 69.4e9, 2705.0).with_mass(1.2, 0.06)
     x = np.linspace(0, 1.2, 7)
     md = corrupt(transfer_modal_data(beam, 5, x), 2, seed=1)
@@ -248,7 +252,123 @@ CASES = [
     ("modes: modes 0", ["modes", "--frf", "{good}/frf.uff", "--modes", "0"], {},
      r"--modes.*0"),
     ("paper: trials 0", ["paper", "search", "--trials", "0"], {}, r"--trials.*0"),
+    # issue 26: absurd input answered as a fit, datasets dropped in silence, tracebacks
+    ("identify: frequencies 1000 times every model's", IDENTIFY + ["m.json"],
+     {"m.json": _modes_json(frequencies_hz=[4800.0, 30500.0, 85000.0])},
+     r"m\.json.*factor 2.*every model.*unit error"),
+    ("identify: frequencies times 1e300", IDENTIFY + ["m.json"],
+     {"m.json": _modes_json(frequencies_hz=[4.8e300, 30.5e300, 85.0e300])}, r"factor 2"),
+    ("gap: nominal with 1000 times the density", GAP[:2] + ["b.toml", "--measured",
+     "{good}/modes.json"], {"b.toml": _beam_with(density="2710e3")},
+     r"modes\.json.*factor 2.*nominal beam"),
+    ("gap: density 2.71", GAP[:2] + ["b.toml", "--measured", "{good}/modes.json"],
+     {"b.toml": _beam_with(density="2.71")}, r"factor 2.*nominal beam"),
+    ("gap: beam in millimetres", GAP[:2] + ["b.toml", "--measured", "{good}/modes.json"],
+     {"b.toml": _beam_with(length="1200", width="19", height="4.8")},
+     r"factor 2.*millimetres\?"),
+    ("gap: width 4.9e-324", GAP[:2] + ["b.toml", "--measured", "{good}/modes.json"],
+     {"b.toml": _beam_with(width="4.9e-324")}, r"b\.toml.*floating point"),
+    ("gap: length 1e308", GAP[:2] + ["b.toml", "--measured", "{good}/modes.json"],
+     {"b.toml": _beam_with(length="1e308")}, r"b\.toml.*floating point"),
+    ("identify: UFF blank line before a dataset number", IDENTIFY + ["m.uff"],
+     {"m.uff": "uff:blank"}, r"m\.uff.*block 4.*damaged header"),
+    ("identify: UFF 55 changed to 56", IDENTIFY + ["m.uff"], {"m.uff": "uff:56"},
+     r"m\.uff.*block 4.*56"),
+    ("identify: UFF 55 changed to 164", IDENTIFY + ["m.uff"], {"m.uff": "uff:164"},
+     r"m\.uff"),
+    ("identify: UFF values per node changed", IDENTIFY + ["m.uff"], {"m.uff": "uff:vpn"},
+     r"m\.uff.*values-per-node"),
+    ("modes: FRF 58 changed to 2411", ["modes", "--frf", "f.uff"], {"f.uff": "frf:2411"},
+     r"f\.uff"),
+    ("identify: a folder named d.uff", IDENTIFY + ["d.uff"], {"d.uff/": None},
+     r"d\.uff.*folder"),
+    ("identify: a FIFO as the measurement", IDENTIFY + ["m.json"], {"m.json": "fifo:"},
+     r"m\.json.*FIFO"),
+    ("track: a FIFO as the journal", ["track", "--stream", "{good}/stream", "--journal",
+     "j.jsonl"], {"j.jsonl": "fifo:"}, r"j\.jsonl.*FIFO"),
+    ("identify: shapes at one sensor", IDENTIFY + ["m.json"],
+     {"m.json": _modes_json(positions=[1.2], shapes=[[1.0], [1.0], [1.0]])},
+     r"m\.json.*one sensor"),
+    ("identify: six sensors at one point", IDENTIFY + ["m.json"], {"m.json": _modes_json(
+        positions=[0.6 + 1e-9 * k for k in range(6)], shapes=[[0.0, 0.1, 0.2, 0.3, 0.4, 1.0],
+                                                             [1.0, 0.9, 0.8, 0.7, 0.6, 0.5],
+                                                             [0.1, 1.0, 0.2, 0.3, 0.4, 0.5]])},
+     r"m\.json.*apart.*one deflection"),
+    ("gap: six sensors 0.6 um from the clamp", GAP + ["m.json"], {"m.json": _modes_json(
+        positions=[1e-7 * k for k in range(6)], shapes=[[0.0, 0.1, 0.2, 0.3, 0.4, 1.0],
+                                                        [0.0, 0.9, 0.8, 0.7, 0.6, 1.0],
+                                                        [0.0, 1.0, 0.2, 0.3, 0.4, 0.5]])},
+     r"m\.json.*apart.*one deflection"),
+    ("gap: two modes, a sensor 0.15 mm beyond the beam", GAP + ["m.json"],
+     {"m.json": _modes_json(frequencies_hz=[2.7, 17.0], positions=[0.0, 0.6, 1.20015],
+                            shapes=[[0.0, 0.3, 1.0], [0.0, -0.8, 1.0]])},
+     r"m\.json.*outside the beam"),
+    ("identify: two modes 1e-12 apart", IDENTIFY + ["m.json"],
+     {"m.json": _modes_json(frequencies_hz=[4.8, 4.8 + 1e-12, 85.0])},
+     r"m\.json.*modes 1 and 2.*apart"),
+    ("identify: frequencies given as strings", IDENTIFY + ["m.json"],
+     {"m.json": _modes_json(frequencies_hz=["4.8", "30.5", "85.0"])},
+     r"m\.json.*frequencies_hz.*must be numbers"),
+    ("identify: a null frequency", IDENTIFY + ["m.json"],
+     {"m.json": _modes_json(frequencies_hz=[4.8, None, 85.0])},
+     r"m\.json.*frequencies_hz.*null"),
+    ("identify: shapes times 1e200", IDENTIFY + ["m.json"],
+     {"m.json": _modes_json(shapes=[[0.0, 0.3e200, 1e200], [0.0, -0.8, 1.0],
+                                    [0.0, 0.6, 1.0]])}, r"m\.json.*mode 1 peaks at 1e\+200"),
+    ("identify: space nested too deeply", IDENTIFY + ["{good}/modes.json", "--space",
+     "kb.json"], {"kb.json": '{"format": "tvsid-kb", "frames": ' + "[" * 50000 + "]" * 50000
+                  + "}"}, r"kb\.json.*nested too deeply"),
+    ("identify: space demon not callable", IDENTIFY + ["{good}/modes.json", "--space",
+     "kb.toml"], {"kb.toml": "kb:demon"}, r"kb\.toml.*not callable"),
+    ("identify: space length a string", IDENTIFY + ["{good}/modes.json", "--space",
+     "kb.toml"], {"kb.toml": "kb:long"}, r"length must be a positive number.*long"),
+    ("identify: space end glued", IDENTIFY + ["{good}/modes.json", "--space", "kb.toml"],
+     {"kb.toml": "kb:glued"}, r"kb\.toml.*model 'cantilever'.*glued"),
+    ("identify: space of a million elements", IDENTIFY + ["{good}/modes.json", "--space",
+     "kb.toml"], {"kb.toml": "kb:elements"}, r"kb\.toml.*n_elements.*1000000"),
+    ("identify: scheduler foo", IDENTIFY + ["{good}/modes.json", "--scheduler", "foo"], {},
+     r"--scheduler 'foo'.*HOST:PORT"),
+    ("identify: scheduler empty", IDENTIFY + ["{good}/modes.json", "--scheduler", ""], {},
+     r"--scheduler ''"),
+    ("gap: scheduler bogus://h:1", GAP + ["{good}/modes.json", "--scheduler", "bogus://h:1"],
+     {}, r"--scheduler 'bogus://h:1'"),
+    ("gap: plot under a file", GAP + ["{good}/modes.json", "--plot", "f/p"], {"f": "x"},
+     r"--plot f/p.*not a folder"),
+    ("modes: plot in /proc", ["modes", "--frf", "{good}/frf.uff", "--plot", "/proc/tvsid-x"],
+     {}, r"--plot /proc/tvsid-x.*cannot write"),
+    ("demo: plot under a file", ["demo", "--plot", "f/p"], {"f": "x"}, r"--plot.*not a folder"),
+    ("paper: fig10 plot in /proc", ["paper", "fig10", "--plot", "/proc/tvsid-x"], {},
+     r"--plot /proc/tvsid-x"),
 ]
+
+KB_MUTATIONS = {  # a saved beam space, one thing changed
+    "demon": ('if_needed = "models.space.beam_demon"', 'if_needed = "models.space.PAPER_BEAM"'),
+    "long": ("[frames.slots.length]\nvalue = 1.20015", '[frames.slots.length]\nvalue = "long"'),
+    "glued": ('[frames.slots.left]\nvalue = "clamped"', '[frames.slots.left]\nvalue = "glued"'),
+    "elements": ("[frames.slots.n_elements]\nvalue = 40",
+                 "[frames.slots.n_elements]\nvalue = 1000000"),
+}
+
+
+def _uff_mutated(good, how):
+    """The good modes.uff with its third dataset 55's header damaged."""
+    lines = (good / "modes.uff").read_text().split("\n")
+    i = [k for k, line in enumerate(lines) if line.strip() == "55"][2]
+    if how == "blank":
+        lines.insert(i, "")
+    elif how in ("56", "164"):
+        lines[i] = lines[i].replace("    55", f"{how:>6}")
+    else:  # values per node: 3 -> 2 in the dataset's record 6
+        j = next(k for k in range(i, len(lines)) if lines[k].split()[-1:] == ["3"])
+        lines[j] = lines[j][:-1] + "2"
+    return "\n".join(lines)
+
+
+def _frf_mutated(good):
+    lines = (good / "frf.uff").read_text().split("\n")
+    i = [k for k, line in enumerate(lines) if line.strip() == "58"][1]
+    lines[i] = lines[i].replace("    58", "  2411")
+    return "\n".join(lines)
 
 
 def _write(d, good, files):
@@ -258,7 +378,19 @@ def _write(d, good, files):
             path.mkdir(parents=True)
             continue
         path.parent.mkdir(parents=True, exist_ok=True)
-        if content == "uff:mid-dataset":
+        if content == "fifo:":
+            os.mkfifo(path)
+            continue
+        if content.startswith("kb:"):
+            old, new = KB_MUTATIONS[content[3:]]
+            text = (good / "kb.toml").read_text()
+            assert old in text
+            content = text.replace(old, new, 1)
+        elif content.startswith("uff:") and content[4:] in ("blank", "56", "164", "vpn"):
+            content = _uff_mutated(good, content[4:])
+        elif content == "frf:2411":
+            content = _frf_mutated(good)
+        elif content == "uff:mid-dataset":
             content = _uff_cut(good, "mid-dataset")
         elif content == "uff:last":
             content = _uff_cut(good, "last")

@@ -131,3 +131,32 @@ def test_the_measurement_is_an_argument_never_state_in_the_space():
     with ThreadPoolExecutor(3) as pool:
         threaded = list(pool.map(lambda m: identify_model(m, "beam").J, ms))
     assert threaded == serial
+
+
+def test_sensors_in_any_order_give_the_answer_of_sorted_ones(tmp_path, capsys):
+    # positions not increasing crashed identify ("x must be strictly increasing")
+    truth = Beam(**(PAPER_BEAM | {"youngs_modulus": PAPER_BEAM["youngs_modulus"] * 1.004}))
+    md = corrupt(transfer_modal_data(truth.with_mass(truth.length, 0.13), 4,
+                                     np.asarray(SENSOR_FRACTIONS) * truth.length), 2, seed=5)
+    order = [3, 0, 5, 1, 4, 2]
+    data = md.to_dict()
+    shuffled = dict(data, positions=[data["positions"][i] for i in order],
+                    shapes=[[row[i] for i in order] for row in data["shapes"]])
+    answers = []
+    for name, d in (("sorted", data), ("shuffled", shuffled)):
+        (tmp_path / f"{name}.json").write_text(json.dumps(d))
+        assert main(["identify", "--measured", str(tmp_path / f"{name}.json"), "--json"]) == 0
+        answers.append(json.loads(capsys.readouterr().out))
+    assert answers[0]["model"] == answers[1]["model"] == "cantilever_tip_mass"
+    assert answers[0]["added_mass"] == answers[1]["added_mass"]
+
+
+def test_one_mode_with_shapes_is_answered(tmp_path, capsys):
+    # an IndexError: the supported-mass heuristic read a second mode's node
+    truth = Beam(**(PAPER_BEAM | {"left": "pinned", "right": "pinned"})).with_mass(0.5, 0.05)
+    md = corrupt(transfer_modal_data(truth, 1, np.asarray(SENSOR_FRACTIONS) * truth.length),
+                 1, seed=3)
+    write_modal(md, tmp_path / "one.json")
+    assert main(["identify", "--measured", str(tmp_path / "one.json"), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["model"] in ("supported", "supported_added_mass")
