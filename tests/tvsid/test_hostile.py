@@ -180,3 +180,65 @@ def test_a_closed_standard_output_ends_quietly(files, tmp_path):
                              stderr=subprocess.PIPE, text=True)
     assert run.returncode == 2 and run.stderr.strip().splitlines() == [
         "tvsid identify: cannot write to standard output (No space left on device)"]
+
+
+def test_ctrl_c_while_the_command_line_is_imported_is_one_line():
+    # a KeyboardInterrupt inside the imports ended in a traceback
+    code = ("import runpy, sys, types\n"
+            "m = types.ModuleType('tvsid.cli')\n"
+            "def stop(name):\n"
+            "    raise KeyboardInterrupt\n"
+            "m.__getattr__ = stop\n"
+            "sys.modules['tvsid.cli'] = m\n"
+            "runpy.run_module('tvsid', run_name='__main__')\n")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert run.returncode == 130 and run.stderr.strip() == "tvsid: interrupted", run.stderr
+
+
+@pytest.mark.slow
+def test_ctrl_c_on_a_local_cluster_is_one_line(files):
+    # the worker processes, which the terminal's Ctrl-C reaches too, printed tracebacks
+    import os
+    import signal
+    import time
+
+    pytest.importorskip("distributed")
+    cmd = [sys.executable, "-m", "tvsid", "gap-bench", "--cases", "4", "--workers", "1"]
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         start_new_session=True, env=os.environ | {"TQDM_DISABLE": "1"})
+    time.sleep(4.0)  # the cluster is up (about 1 s) and a case is being fitted
+    os.killpg(p.pid, signal.SIGINT)  # as a terminal does: the whole process group
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 130, err
+    assert err.strip().splitlines() == ["tvsid gap-bench: interrupted"], err
+
+
+def test_a_local_cluster_logs_nothing_and_serves_no_dashboard(files):
+    # --workers printed about 30 of Dask's INFO lines and served its dashboard on 8787
+    pytest.importorskip("distributed")
+    with distributed.executor(workers=1) as ex:
+        services = ex._client.scheduler_info()["services"]
+    assert 8787 not in services.values()
+    run = subprocess.run([sys.executable, "-m", "tvsid", "identify", "--measured",
+                          str(files / "m.json"), "--workers", "1", "--json"],
+                         capture_output=True, text=True)
+    assert run.returncode == 0 and run.stderr == "", run.stderr
+
+
+def test_a_file_written_through_a_symlink_keeps_the_link_and_is_synced(tmp_path,
+                                                                    monkeypatch):
+    # --out onto a symlink replaced the link; atomic_write renamed an unsynced file
+    import os
+
+    import frames.files as files_module
+    from frames.files import atomic_write
+
+    target = tmp_path / "real.json"
+    target.write_text("old")
+    link = tmp_path / "link.json"
+    link.symlink_to(target)
+    synced, real = [], os.fsync
+    monkeypatch.setattr(files_module.os, "fsync", lambda fd: (synced.append(fd), real(fd)))
+    atomic_write(link, lambda tmp: open(tmp, "w").write("new"))
+    assert link.is_symlink() and target.read_text() == "new" and link.read_text() == "new"
+    assert len(synced) >= 1
