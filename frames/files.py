@@ -35,7 +35,8 @@ def atomic_write(path, write, *, error=OSError):
     temporary file is removed and ``path`` is untouched.  The file gets the permissions
     a plain ``open`` would give (0666 less the umask; ``mkstemp`` alone makes 0600); it is
     fsync'ed before the rename.  A symbolic link at ``path`` stays a link: the file it
-    points to is replaced.  An OSError becomes ``error`` with a message that names ``path`` (not the temporary).
+    points to is replaced.  An OSError becomes ``error`` with a message that names
+    ``path`` (not the temporary).
     """
     path = Path(path)
     if path.is_symlink():  # the link stays; the file it points to is the one written

@@ -13,7 +13,7 @@ import numpy as np
 import scipy.linalg
 
 from models.beam import assemble
-from models.modal import modal_analysis, pair_modes
+from models.modal import pair_modes
 
 __all__ = ["gap_terms", "mode_pairs", "pure_shape_error", "residual_forces",
            "strain_energy_change"]

@@ -6,9 +6,8 @@ sensor positions in m from the left end; MAC in [0, 1].
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg

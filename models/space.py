@@ -26,7 +26,6 @@ from frames import KnowledgeBase
 
 from .beam import Beam, assemble, fe_modal_data
 from .exact import exact_modal_data, frequencies, has_closed_form
-from .modal import modal_analysis
 
 __all__ = [
     "FIG8",

@@ -62,7 +62,7 @@ def _probe(scheduler):
     that then takes 20 s to be collected.  A UsageError names what was found."""
     try:
         who = asyncio.run(asyncio.wait_for(_identity(scheduler), CONNECT_TIMEOUT_S))
-    except (TimeoutError, asyncio.TimeoutError):
+    except TimeoutError:
         raise UsageError(f"--scheduler {scheduler}: no Dask scheduler answered within "
                          f"{CONNECT_TIMEOUT_S:g} s") from None
     except (KeyboardInterrupt, SystemExit):

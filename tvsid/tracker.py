@@ -10,8 +10,8 @@ refused.  ``resume=True`` continues after the last complete record, and only a j
 whose header is this run's: a file that is not a tvsid journal, or one of another stream
 or other options, is refused and never modified.  A torn last line (a kill mid-write) is
 cut off and redone, unless it is the header: a complete header whose line end is missing is
-completed (a header cut inside is no journal, and refused); a corrupt, duplicated or out-of-order record anywhere else is an error
-that names its line.
+completed (a header cut inside is no journal, and refused); a corrupt, duplicated or
+out-of-order record anywhere else is an error that names its line.
 """
 
 from __future__ import annotations

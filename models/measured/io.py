@@ -24,7 +24,7 @@ import numpy as np
 from frames.files import atomic_write
 
 from ..modal import ModalData, ModalDataError
-from .uff import UFF_SUFFIXES, node_positions, read_sets
+from .uff import UFF_SUFFIXES, node_positions, read_sets, regular_file
 
 __all__ = ["UFF_SUFFIXES", "read_beam", "read_json", "read_modal", "read_uff", "write_json",
            "write_modal",
@@ -91,18 +91,6 @@ def _numbers(x, where, path, ndim):
         kind = "list" if ndim == 1 else "list of lists"
         raise ModalDataError(f"{path}: '{where}' must be a {kind} of numbers")
     return a
-
-
-def regular_file(path):
-    """``path`` is a regular file, or a ModalDataError: a folder named like a file, a FIFO
-    (whose read would wait for a writer forever) or a device is no measurement."""
-    path = Path(path)
-    if not path.exists():
-        raise ModalDataError(f"{path}: cannot read (no such file)")
-    if not path.is_file():
-        what = "a folder" if path.is_dir() else "not a regular file (a FIFO or a device)"
-        raise ModalDataError(f"{path}: {what}, expected a file")
-    return path
 
 
 def _parse(path, parse, kind):

@@ -12,7 +12,7 @@ import numpy as np
 
 from ..modal import ModalDataError
 
-__all__ = ["UFF_SUFFIXES", "check_complete", "node_positions", "read_sets"]
+__all__ = ["UFF_SUFFIXES", "check_complete", "node_positions", "read_sets", "regular_file"]
 
 UFF_SUFFIXES = (".uff", ".unv")
 # datasets the readers use (15 and 2411 nodes, 55 modes, 58 functions) and those they may
@@ -23,16 +23,23 @@ USED = (15, 55, 58, 2411)
 PASSED_OVER = (18, 82, 151, 164, 2412, 2420)
 
 
+def regular_file(path):
+    """``path`` is a regular file, or a ModalDataError: a folder named like a file (d.uff),
+    a FIFO (whose read would wait for a writer forever) or a device is no measurement."""
+    path = Path(path)
+    if not path.exists():
+        raise ModalDataError(f"{path}: cannot read (no such file)")
+    if not path.is_file():
+        what = "a folder" if path.is_dir() else "not a regular file (a FIFO or a device)"
+        raise ModalDataError(f"{path}: {what}, expected a file")
+    return path
+
+
 def read_sets(path):
     """The datasets of a UFF file (complete, or an error naming it), as pyuff reads them."""
     import pyuff
 
-    path = Path(path)
-    if not path.exists():
-        raise ModalDataError(f"{path}: cannot read (no such file)")
-    if not path.is_file():  # a folder named d.uff; a FIFO, whose read waits forever
-        what = "a folder" if path.is_dir() else "not a regular file (a FIFO or a device)"
-        raise ModalDataError(f"{path}: {what}, expected a UFF file")
+    path = regular_file(path)
     if path.stat().st_size == 0:
         raise ModalDataError(f"{path}: empty file")
     blocks = check_complete(path)

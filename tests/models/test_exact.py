@@ -14,7 +14,7 @@ from models.exact import (
     timoshenko_pinned_frequencies,
     tip_mass_equation,
 )
-from models.modal import mac, modal_analysis
+from models.modal import mac
 
 # beta L of the first five elastic modes, from R. D. Blevins, "Formulas for Natural
 # Frequency and Mode Shape" (1979), Table 8-1 (sliding = "guided")

@@ -15,7 +15,7 @@ import pytest
 from models.beam import Beam, assemble, fe_modal_data
 from models.dynstiff import count, mesh_for, rigid_modes
 from models.exact import classical_roots, frequencies, mode_shape
-from models.modal import mac, modal_analysis
+from models.modal import mac
 from models.transfer import transfer_frequencies, transfer_mode_shape
 
 ENDS = ("clamped", "pinned", "sliding", "free")
