@@ -576,6 +576,10 @@ def diagnose(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=No
     concurrently.  ``library``: the candidate effects (:class:`gap.Effect`; default
     :data:`EFFECTS`; add one's own as ``EFFECTS + (mine,)``), taken from the frames of
     their net (:func:`gap.effect_space`).  ``effects`` (names or labels) limits them.
+    ``n_elements`` is the fewest elements of the candidates' FE models: the mesh grows
+    with the modes measured so that its error stays within the model-precision floor
+    (:func:`models.beam.elements_for`).  A measurement every frequency of which lies more
+    than a factor 2 from the nominal's is refused (:func:`models.modal.scale_mismatch`).
     """
     try:
         net = effect_space(tuple(library))
