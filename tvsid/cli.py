@@ -253,6 +253,8 @@ def _stream_files(stream):
         files = sorted(p for p in src.iterdir() if p.is_file() and not p.name.startswith("."))
     elif src.is_file():
         files = [src]
+    elif src.exists():  # a FIFO or a device: its read would wait for a writer forever
+        raise UsageError(f"{src}: not a folder or a regular file (a FIFO or a device)")
     else:
         raise UsageError(f"{src}: no such file or folder")
     if not files:
