@@ -24,7 +24,7 @@ from scipy.interpolate import CubicSpline
 
 from frames import KnowledgeBase
 
-from .beam import Beam, assemble, fe_modal_data
+from .beam import Beam, assemble, elements_for, fe_modal_data
 from .exact import exact_modal_data, frequencies, has_closed_form
 
 __all__ = [
@@ -107,8 +107,18 @@ def beam_demon(frame, slot):
 def _response(beam, positions, n, n_elements, name):
     if has_closed_form(beam):
         return exact_modal_data(beam, n, positions, source=f"{name} (closed form)")
+    n_elements = _mesh_for(beam.bare(), n, n_elements)
     return fe_modal_data(assemble(beam, n_elements), n, positions,
                          source=f"{name} (FE, {n_elements} elements)")
+
+
+@lru_cache(maxsize=256)
+def _mesh_for(bare, n, n_elements):
+    """The frame's ``n_elements``, or more where ``n`` modes need them
+    (:func:`models.beam.elements_for`), read off the beam without its attachments (one
+    solve per beam and mode count: a point mass or spring moves a mode's wavenumber by
+    less than a half wave)."""
+    return elements_for(bare, n, at_least=n_elements)
 
 
 def response_demon(frame, slot):
