@@ -30,7 +30,7 @@ import numpy as np
 from scipy import stats as _st
 
 from models.beam import assemble, elements_for, fe_modal_data
-from models.modal import mismatch_message, scale_mismatch
+from models.modal import aliased_modes, mismatch_message, scale_mismatch
 from models.sensitivity import modal_sensitivities
 from search.stats import ALPHA, EQUIVALENT_ODDS, MODEL_PRECISION, judge, lack_of_fit, noise_of
 from search.stats import fit as stats_fit
@@ -262,8 +262,12 @@ def localize(nominal, problem):
     per_mode = [{"mode": i + 1, "freq_error": e, "mac": m} for i, e, m, _ in terms]
     carrying = [i + 1 for i, *_, c in terms if c > NONE_LEVEL**2]
     rf = residual_forces(nominal, measured)
+    # the nominal's modes that the sensors alias (MAC > 0.9 between them): their pairing
+    # with the measurement leans on the frequencies
+    aliased = ([] if base.shapes is None or measured.shapes is None else
+               [[j + 1, k + 1] for j, k in aliased_modes(base.shapes)])
     where = {"modes": carrying, "position": None if rf is None else
-             {"x": rf[2], "uncertainty": rf[3]}, "per_mode": per_mode}
+             {"x": rf[2], "uncertainty": rf[3]}, "per_mode": per_mode, "aliased": aliased}
     errs = np.abs([p["freq_error"] for p in per_mode])  # how the gap grows with the mode
     growth = (float(np.polyfit(np.arange(1, len(errs) + 1), errs, 1)[0]) if len(errs) > 1
               else 0.0)

@@ -23,7 +23,9 @@ def mode_pairs(measured, model, modes):
     """(measured index, model index, MAC or None) for the measured ``modes``."""
     modes = list(modes)
     if measured.shapes is not None and model.shapes is not None:
-        pairs = pair_modes(measured.shapes[:, modes], model.shapes)
+        pairs = pair_modes(measured.shapes[:, modes], model.shapes,
+                           measured_hz=measured.frequencies_hz[modes],
+                           model_hz=model.frequencies_hz)
         return [(modes[i], j, m) for i, j, m in pairs]
     return [(i, i, None) for i in modes if i < model.n_modes]
 

@@ -15,6 +15,7 @@ from scipy.optimize import linear_sum_assignment
 
 __all__ = [
     "ModalData",
+    "aliased_modes",
     "ModalDataError",
     "comac",
     "corrupt",
@@ -355,16 +356,58 @@ def mac(a, b):
     return out.real
 
 
-def pair_modes(measured, model, *, min_mac=0.0):
-    """Pair measured modes with model modes by MAC (Hungarian assignment, not by index).
+# the weight of a frequency misfit against a shape's in pairing modes: a factor e between
+# two frequencies costs what a MAC of 0 does.  Where the MAC tells the partners apart (a
+# partner above 0.9, the rest below 0.5) the shift an effect makes (a few tens of percent,
+# ln^2 < 0.1) never outweighs it; where the sensors alias two modes (MAC 0.999 with both:
+# sin(6 pi x/L) and sin(8 pi x/L) at 8 equally spaced sensors) the frequency decides
+PAIRING_FREQUENCY_WEIGHT = 1.0
+# MAC above which two modes of one model cannot be told apart at the sensors
+ALIASED_MAC = 0.9
+
+
+def pair_modes(measured, model, *, min_mac=0.0, measured_hz=None, model_hz=None):
+    """Pair measured modes with model modes one to one (Hungarian assignment, not by index)
+    on shape and, when both frequency lists are given, frequency together: the cost of a
+    pair is ``1 - MAC + w ln^2(f_measured / f_model)`` (``w`` is
+    :data:`PAIRING_FREQUENCY_WEIGHT`), so the order of the modes is kept where the MACs are
+    ambiguous.
 
     Returns a list of ``(i_measured, j_model, mac)`` sorted by ``i_measured``; pairs whose
     MAC is below ``min_mac`` are left out.
+
+    >>> x = np.linspace(0, 1, 8)[:, None]
+    >>> modes = np.sin(np.arange(1, 9) * np.pi * x)  # pinned-pinned, 8 sensors
+    >>> measured = modes[:, :6].copy()
+    >>> measured[4, 5] += 1e-3  # mode 6, as measured: the same vector as mode 8 there
+    >>> [j for _, j, _ in pair_modes(measured, modes)][4:]  # MAC alone: mode 6 with 8
+    [4, 7]
+    >>> f = np.arange(1, 9) ** 2 * 10.0
+    >>> [j for _, j, _ in pair_modes(measured, modes, measured_hz=f[:6], model_hz=f)][4:]
+    [4, 5]
     """
     m = mac(measured, model)
-    rows, cols = linear_sum_assignment(-m)
+    cost = 1.0 - m
+    if measured_hz is not None and model_hz is not None:
+        fm = np.asarray(measured_hz, dtype=float)[:m.shape[0], None]
+        fs = np.asarray(model_hz, dtype=float)[None, :m.shape[1]]
+        cost = cost + PAIRING_FREQUENCY_WEIGHT * np.log(fm / fs) ** 2
+    rows, cols = linear_sum_assignment(cost)
     return [(int(i), int(j), float(m[i, j])) for i, j in sorted(zip(rows, cols, strict=True))
             if m[i, j] >= min_mac]
+
+
+def aliased_modes(shapes, limit=ALIASED_MAC):
+    """Pairs ``(j, k)`` (j < k, indices of ``shapes``' columns) that the sensors alias: MAC
+    above ``limit``.  Their pairing with a measurement leans on the frequencies.
+
+    >>> x = np.linspace(0, 1, 8)[:, None]
+    >>> aliased_modes(np.sin(np.arange(1, 9) * np.pi * x))  # 6 and 8 at 8 sensors
+    [(5, 7)]
+    """
+    m = mac(shapes, shapes)
+    n = m.shape[0]
+    return [(j, k) for j in range(n) for k in range(j + 1, n) if m[j, k] > limit]
 
 
 # a measurement each of whose frequencies lies more than this factor from every frequency

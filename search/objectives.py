@@ -51,8 +51,9 @@ def _shapes_at(model, positions):
 def pair(measured, model, *, pairing="auto", n_modes=None):
     """Pairs ``(i_measured, j_model, mac or None)`` of the first ``n_modes`` measured modes.
 
-    ``pairing``: "mac" (Hungarian assignment on MAC), "index" (mode i with mode i) or
-    "auto" (MAC when both have shapes).
+    ``pairing``: "mac" (one-to-one assignment on MAC and frequency together,
+    :func:`models.modal.pair_modes`), "index" (mode i with mode i) or "auto" ("mac" when
+    both have shapes).
     """
     n = measured.n_modes if n_modes is None else min(n_modes, measured.n_modes)
     shapes = _shapes_at(model, measured.positions)
@@ -66,8 +67,8 @@ def pair(measured, model, *, pairing="auto", n_modes=None):
                 if measured.shapes is not None and shapes is not None else [None] * m)
         return [(i, i, None if v is None else float(v)) for i, v in zip(range(m), macs,
                                                                       strict=True)]
-    pairs = pair_modes(measured.shapes[:, :n], shapes)
-    return pairs
+    return pair_modes(measured.shapes[:, :n], shapes, measured_hz=measured.frequencies_hz[:n],
+                      model_hz=model.frequencies_hz)
 
 
 class ModalObjective:

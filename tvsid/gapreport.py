@@ -23,6 +23,10 @@ def format_diagnosis(d):
         a_f = "-" if a is None else f"{100 * a[1]:.3f}%"
         a_m = "-" if a is None or a[2] is None else f"{a[2]:.4f}"
         out.append(f"{p['mode']:>4} {100 * p['freq_error']:>9.3f}% {mac:>7} {a_f:>18} {a_m:>7}")
+    if d.where.get("aliased"):
+        out.append("warning: at these sensors the nominal's modes "
+                   + ", ".join(f"{j} and {k}" for j, k in d.where["aliased"])
+                   + " look alike (MAC > 0.9): they are paired by frequency")
     pos = d.where.get("position")
     if pos:
         out.append(f"residual forces peak at x = {pos['x']:.3f} m (+-{pos['uncertainty']:.3f})")

@@ -201,7 +201,7 @@ def errors(truth, positions, apriori, M, K, *, n_modes=5):
     Mc, Kc = guyan(M, K, master)
     f_true, phi_true = true_fe.modes(n_modes)
     f_id, phi_id = modal_analysis(K, M, n_modes + 2)
-    pairs = pair_modes(phi_true, phi_id)  # by MAC, not by index
+    pairs = pair_modes(phi_true, phi_id, measured_hz=f_true, model_hz=f_id)  # not by index
     return {"EF": ef([Mt, Kt], [Mc, Kc]),
             "EF_apriori": ef([Mt, Kt], list(guyan(apriori.M, apriori.K, master))),
             "EF_full": ef([true_fe.M, true_fe.K], [M, K]),

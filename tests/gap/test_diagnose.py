@@ -129,3 +129,20 @@ def test_the_nominals_own_exact_modes_are_no_gap(n_modes):
                  distribution="normal")
     d = diagnose(nominal, md, noise_freq=2e-4, noise_shape=2e-3, pairs=False)
     assert d.effect == "none", (d.effect, d.p_value)
+
+
+def test_modes_that_equally_spaced_sensors_alias_are_paired_by_their_order():
+    # sin(6 pi x/L) and sin(8 pi x/L) are one vector at 8 equally spaced sensors: MAC alone
+    # paired measured mode 6 (a compressed pinned-pinned beam's) with the nominal's mode 8,
+    # 77% off, and the answer became a pair with a 3.6e7 N/m "spring"
+    nominal = Beam(1.0, 0.025, 0.008, 114e9, 4430.0, left="pinned", right="pinned")
+    pcr = np.pi**2 * nominal.EI / nominal.length**2
+    truth = Beam(1.0, 0.025, 0.008, 114e9 * 1.01, 4430.0 * 0.995, left="pinned",
+                 right="pinned").with_axial_load(-0.3 * pcr)  # E and density off too
+    md = corrupt(transfer_modal_data(truth, 6, np.linspace(0, 1.0, 8)), 0.3, shape_percent=2,
+                 seed=3, distribution="normal")
+    d = diagnose(nominal, md, noise_freq=0.003, noise_shape=0.02)
+    assert [p["mode"] for p in d.where["per_mode"]] == [1, 2, 3, 4, 5, 6]
+    assert max(abs(p["freq_error"]) for p in d.where["per_mode"][3:]) < 0.02  # own partners
+    assert [6, 8] in d.where["aliased"]
+    assert d.effect == "axial_load" and d.parameters["axial load (N, tension +)"] < 0
