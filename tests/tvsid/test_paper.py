@@ -58,10 +58,12 @@ def test_paper_theory_json_per_node_verdicts_and_bounds(capsys):
         for n in r["nodes"]:  # each verdict is what its numbers say
             assert n["eq43"] == (n["dh_star"] > n["dh_bar"])
             assert n["eq45"] == (2 * n["dh_bar"] < n["dh_star"])
-    supported = {r["structure"]: r for r in data["rows"]}["supported"]
-    # the paper's noise breaks (43) on the real net (the cantilever family is wider than
-    # the level-1 separation of the supported beams): shown, not hidden
-    assert supported["eq43_fraction"] < 0.5
+    for r in data["rows"]:  # the theorem: where (43) holds in every trial, best-first
+        if r["eq43_fraction"] == 1.0:  # finds the truth in every trial
+            assert r["best_first_correct"] == 1.0
+    # (with modes paired by MAC alone, 10% noise swapped modes of the cantilever family
+    # and widened it past the supported beams' level-1 separation: (43) failed in most
+    # trials; paired on shape and frequency together it holds)
     bounds = {(b["model"], b["parameter"]): b for b in data["parameter_bounds"]}
     assert set(bounds) == {("cantilever_tip_mass", "added_mass"),
                            ("supported_added_mass", "added_mass"),
