@@ -81,9 +81,11 @@ def check_plausible(kb, measured, space="beam"):
             md = _response(frame, "modal", measured)
         except SlotMissing:  # an abstract frame (no ends yet) has no response
             continue
-        except (TypeError, ValueError, ArithmeticError, MemoryError) as exc:
-            raise KnowledgeBaseError(f"{space}: model {frame.name!r} has no response: "
-                                     f"{str(exc)[:200]}") from None
+        except Exception as exc:  # noqa: BLE001 - below: only a space file's own code
+            if space == "beam" and not isinstance(exc, ValueError | ArithmeticError):
+                raise  # the library's own space: a programming error stays visible
+            raise KnowledgeBaseError(f"{space}: model {frame.name!r} has no response "
+                                     f"({type(exc).__name__}: {str(exc)[:200]})") from None
         if isinstance(md, ModalData):
             model_hz.append(md.frequencies_hz.tolist())
     factor = scale_mismatch(measured.frequencies_hz, model_hz)

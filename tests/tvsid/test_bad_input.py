@@ -325,6 +325,8 @@ CASES = [
                   + "}"}, r"kb\.json.*nested too deeply"),
     ("identify: space demon not callable", IDENTIFY + ["{good}/modes.json", "--space",
      "kb.toml"], {"kb.toml": "kb:demon"}, r"kb\.toml.*not callable"),
+    ("identify: space demon that raises", IDENTIFY + ["{good}/modes.json", "--space",
+     "kb.toml"], {"kb.toml": "kb:raises"}, r"kb\.toml.*model 'structure'.*TypeError"),
     ("identify: space length a string", IDENTIFY + ["{good}/modes.json", "--space",
      "kb.toml"], {"kb.toml": "kb:long"}, r"length must be a positive number.*long"),
     ("identify: space end glued", IDENTIFY + ["{good}/modes.json", "--space", "kb.toml"],
@@ -348,6 +350,7 @@ CASES = [
 
 KB_MUTATIONS = {  # a saved beam space, one thing changed
     "demon": ('if_needed = "models.space.beam_demon"', 'if_needed = "models.space.PAPER_BEAM"'),
+    "raises": ('if_needed = "models.space.beam_demon"', 'if_needed = "json.loads"'),
     "long": ("[frames.slots.length]\nvalue = 1.20015", '[frames.slots.length]\nvalue = "long"'),
     "glued": ('[frames.slots.left]\nvalue = "clamped"', '[frames.slots.left]\nvalue = "glued"'),
     "elements": ("[frames.slots.n_elements]\nvalue = 40",
