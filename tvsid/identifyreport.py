@@ -37,7 +37,11 @@ def format_identification(out):
             "an unknown position" if added["position"] is None
             else _pm(added["position"], added.get("position_std"), "m"))
     statistical = out.get("chi2") is not None
-    if statistical:
+    if out.get("outside_space"):
+        effect = out["gap"]["effect"]
+        note = (f"  (best, not exact: the gap diagnosis finds the space lacks "
+                f"{'an effect' if effect == 'unexplained' else effect})")
+    elif statistical:
         note = "" if out["exact"] else (f"  (best, not exact: its fit fails the chi-square "
                                         f"test, p = {out['p_value']:.2g} < {out['alpha']:g})")
     else:

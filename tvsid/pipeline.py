@@ -145,15 +145,23 @@ class Identification(ModelIdentification):
     gap: object = None  # a gap.Diagnosis
     apriori_beam: object = field(default=None, repr=False)
     estimate: ParameterEstimate | None = field(default=None, repr=False)
+    # the gap diagnosis found what the space lacks (an effect, or none explains the misfit)
+    outside_space: bool = False
 
     @classmethod
     def of(cls, model, gap, apriori_beam, estimate):
+        """One verdict: a model the diagnosis finds the space lacking for is not exact."""
         fields = {k: getattr(model, k) for k in (*ModelIdentification.KEYS, "result", "kb",
                                                  "judgement")}
-        return cls(**fields, gap=gap, apriori_beam=apriori_beam, estimate=estimate)
+        outside = gap is not None and gap.effect != "none"
+        if outside:
+            fields["exact"] = False
+        return cls(**fields, gap=gap, apriori_beam=apriori_beam, estimate=estimate,
+                   outside_space=outside)
 
     def to_dict(self):
         return super().to_dict() | {
+            "outside_space": self.outside_space,
             "gap": None if self.gap is None else self.gap.to_dict(),
             "parameters": None if self.estimate is None else
             {k: float(v) for k, v in self.estimate.parameters.items()}}

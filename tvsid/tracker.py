@@ -419,6 +419,7 @@ class Tracker:
                 self.estimated_noise = res.judgement.noise
             self._adopt(res.model, res.added_mass)
         out = {k: getattr(res, k) for k in RECORD_KEYS}
+        out["outside_space"] = bool(getattr(res, "outside_space", False))
         out["evaluations"] = res.evaluations + (checks if not kept else 0)
         if gap is not None:
             g = gap.to_dict()

@@ -160,3 +160,18 @@ def test_one_mode_with_shapes_is_answered(tmp_path, capsys):
     assert main(["identify", "--measured", str(tmp_path / "one.json"), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["model"] in ("supported", "supported_added_mass")
+
+
+def test_a_model_the_diagnosis_finds_lacking_is_not_called_exact():
+    # issue 22's first case: a clamped beam whose far end rests on a soft spring (20 EI/L^3),
+    # 3 modes, 3% / 5% noise not stated, was answered "cantilever, exact: true" beside a
+    # gap block naming support_flexibility: one answer, two verdicts
+    b = Beam(**(PAPER_BEAM | {"youngs_modulus": PAPER_BEAM["youngs_modulus"] * 1.003}))
+    k = 20 * b.EI / b.length**3
+    md = corrupt(transfer_modal_data(b.with_spring(b.length, translational=k), 3,
+                                     np.asarray(SENSOR_FRACTIONS) * b.length), 3,
+                 shape_percent=5, seed=4, distribution="normal")
+    out = identify(md, "beam").to_dict()
+    assert out["gap"]["effect"] == "support_flexibility"
+    assert out["exact"] is False and out["outside_space"] is True
+    assert out["gap"]["parameters"]["stiffness (N/m or N m/rad)"] == pytest.approx(k, rel=0.2)
