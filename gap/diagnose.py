@@ -253,6 +253,24 @@ def _check(nominal, measured, holdout, noise_freq, noise_shape, effects, library
     return list(range(n - h)), list(range(n - h, n))
 
 
+def check_nominal(nominal, measured, response=None):
+    """The measurement is of the nominal beam: some frequency lies within a factor 2 of
+    the nominal's of the same order (:func:`models.modal.scale_mismatch`), else a
+    DiagnosisError naming the likely cause (a beam spec in millimetres says so).
+    ``response``: the nominal's ModalData, when it is at hand (else an FE solve)."""
+    if response is None:
+        response = fe_modal_data(assemble(nominal, elements_for(nominal, measured.n_modes,
+                                                                at_least=30)),
+                                 measured.n_modes, [0.0, nominal.length])
+    factor = scale_mismatch(measured.frequencies_hz, [response.frequencies_hz])
+    if factor is not None:
+        what = "the nominal beam"
+        if nominal.length > 100 or max(nominal.width, nominal.height) > nominal.length:
+            what += (f" (length {nominal.length:g} m, width {nominal.width:g} m, height "
+                     f"{nominal.height:g} m: millimetres?)")
+        raise DiagnosisError(mismatch_message(measured.source, factor, what))
+
+
 def localize(nominal, problem):
     """Where the nominal model misses: the gaps before (train, held-out, all), the modes
     that carry the gap, the residual-force location and the strain-energy change."""
@@ -602,13 +620,7 @@ def diagnose(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=No
     problem = _Problem(measured, train, held, float(np.median(sf)),
                        1.0 if ss is None else float(np.median(ss)), n + 2, n_elements, noise,
                        engine, pure)
-    factor = scale_mismatch(measured.frequencies_hz, problem.response(nominal).frequencies_hz)
-    if factor is not None:
-        what = "the nominal beam"
-        if nominal.length > 100 or max(nominal.width, nominal.height) > nominal.length:
-            what += (f" (length {nominal.length:g} m, width {nominal.width:g} m, height "
-                     f"{nominal.height:g} m: millimetres?)")
-        raise DiagnosisError(mismatch_message(measured.source, factor, what))
+    check_nominal(nominal, measured, problem.response(nominal))
     found = localize(nominal, problem)
     candidates = [e.at_sensors(measured.positions) for e in effects_of(net)
                   if (effects is None or e.name in effects or e.label in effects)

@@ -559,6 +559,7 @@ def assemble(beam, n_elements=40, *, theory="euler", lumped=False, nodes=None):
                    lumped, {"elements": elements, "attachments": attachments})
 
 
+@functools.lru_cache(maxsize=256)
 def elements_for(beam, n_modes, *, at_least=1, error=1e-4):
     """The fewest uniform elements (at least ``at_least``) whose frequency error at mode
     ``n_modes`` stays within ``error`` (relative).
@@ -568,7 +569,8 @@ def elements_for(beam, n_modes, *, at_least=1, error=1e-4):
     length): 3.4e-5 at mode 5 of a cantilever on 30 elements, 1% at mode 20, as
     ``tests/models/test_modal.py`` checks against transfer matrices.  ``k`` is read off a
     first solve, ``(omega^2 m / EI)^(1/4)`` with the beam's own section (FE frequencies lie
-    above the exact ones, so the estimate errs on the fine side).
+    above the exact ones, so the estimate errs on the fine side).  Cached by its arguments
+    (a Beam is a value).
 
     >>> b = Beam(1.2, 0.019, 0.0048, 69e9, 2710)
     >>> elements_for(b, 6, at_least=30), elements_for(b, 20, at_least=30)

@@ -417,22 +417,21 @@ def aliased_modes(shapes, limit=ALIASED_MAC):
 IMPLAUSIBLE_FACTOR = 2.0
 
 
-def scale_mismatch(measured_hz, model_hz):
+def scale_mismatch(measured_hz, models_hz):
     """The factor (measured / model, the median over the modes, paired in order) when
-    *every* measured frequency lies more than :data:`IMPLAUSIBLE_FACTOR` from the model's
-    frequency of the same order, else None.  ``model_hz`` may be a list of several
-    models' frequencies (lists): None unless every model misses so.
+    *every* measured frequency lies more than :data:`IMPLAUSIBLE_FACTOR` from the
+    frequency of the same order of every model in ``models_hz`` (a list of frequency
+    lists), else None.
 
-    >>> scale_mismatch([4.8, 30.1], [4.7, 29.9, 83.0]) is None
+    >>> scale_mismatch([4.8, 30.1], [[4.7, 29.9, 83.0]]) is None
     True
-    >>> round(scale_mismatch([4800.0, 30100.0], [4.7, 29.9, 83.0]))
+    >>> round(scale_mismatch([4800.0, 30100.0], [[4.7, 29.9, 83.0]]))
     1014
     >>> scale_mismatch([4800.0, 30100.0], [[4.7, 29.9], [4700.0, 29000.0]]) is None
     True
     """
-    models = model_hz if len(model_hz) and np.ndim(model_hz[0]) else [model_hz]
     factors = []
-    for g in models:
+    for g in models_hz:
         n = min(len(measured_hz), len(g))
         if n == 0:
             continue

@@ -107,18 +107,12 @@ def beam_demon(frame, slot):
 def _response(beam, positions, n, n_elements, name):
     if has_closed_form(beam):
         return exact_modal_data(beam, n, positions, source=f"{name} (closed form)")
-    n_elements = _mesh_for(beam.bare(), n, n_elements)
+    # the mesh the mode count needs, read off the beam without its attachments (one solve
+    # per beam and count, cached: a point mass or spring moves a mode's wavenumber by less
+    # than a half wave)
+    n_elements = elements_for(beam.bare(), n, at_least=n_elements)
     return fe_modal_data(assemble(beam, n_elements), n, positions,
                          source=f"{name} (FE, {n_elements} elements)")
-
-
-@lru_cache(maxsize=256)
-def _mesh_for(bare, n, n_elements):
-    """The frame's ``n_elements``, or more where ``n`` modes need them
-    (:func:`models.beam.elements_for`), read off the beam without its attachments (one
-    solve per beam and mode count: a point mass or spring moves a mode's wavenumber by
-    less than a half wave)."""
-    return elements_for(bare, n, at_least=n_elements)
 
 
 def response_demon(frame, slot):

@@ -136,3 +136,24 @@ def test_the_modal_analysis_keeps_every_elastic_mode_against_transfer_matrices(c
     exact = transfer_frequencies(beam, min(n, 8))
     assert f[:exact.size] == pytest.approx(exact, rel=2e-4)  # FE error of mode 8 on 60
     assert np.all(np.diff(f) > 0)
+
+
+@pytest.mark.parametrize("ends,n,n_el", [(("clamped", "free"), 5, 30),
+                                         (("clamped", "free"), 20, 30),
+                                         (("clamped", "clamped"), 6, 30),
+                                         (("free", "free"), 8, 40)])
+def test_the_elements_frequency_error_is_the_rule_mesh_sizes_follow(ends, n, n_el):
+    # elements_for sizes meshes by the Hermite element's leading error (k h)^4 / 1440;
+    # against transfer matrices it is that to within 2% at low k h and errs on the fine
+    # side (overestimates) at mode 20 on 30 elements
+    from models.beam import Beam, assemble, elements_for
+    from models.transfer import transfer_frequencies
+
+    beam = Beam(1.2, 0.019, 0.0048, 69e9, 2710).with_ends(*ends)
+    exact = transfer_frequencies(beam, n)[-1]
+    error = assemble(beam, n_el).modes(n)[0][-1] / exact - 1
+    k = ((2 * np.pi * exact) ** 2 * beam.mass_per_length / beam.EI) ** 0.25
+    rule = (k * beam.length / n_el) ** 4 / 1440
+    assert 0 < error <= rule * 1.02 and error > 0.8 * rule
+    mesh = elements_for(beam, n, at_least=1)
+    assert assemble(beam, mesh).modes(n)[0][-1] / exact - 1 <= 1e-4  # within the floor

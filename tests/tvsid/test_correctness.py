@@ -153,7 +153,8 @@ def test_sensors_in_any_order_give_the_answer_of_sorted_ones(tmp_path, capsys):
 
 def test_one_mode_with_shapes_is_answered(tmp_path, capsys):
     # an IndexError: the supported-mass heuristic read a second mode's node
-    truth = Beam(**(PAPER_BEAM | {"left": "pinned", "right": "pinned"})).with_mass(0.5, 0.05)
+    truth = Beam(**(PAPER_BEAM | {"left": "pinned", "right": "pinned", "youngs_modulus":
+                                  PAPER_BEAM["youngs_modulus"] * 1.004})).with_mass(0.5, 0.05)
     md = corrupt(transfer_modal_data(truth, 1, np.asarray(SENSOR_FRACTIONS) * truth.length),
                  1, seed=3)
     write_modal(md, tmp_path / "one.json")

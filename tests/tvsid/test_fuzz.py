@@ -21,11 +21,11 @@ import numpy as np
 import pytest
 
 from frames import KnowledgeBaseError
-from gap.diagnose import DiagnosisError
+from gap.diagnose import DiagnosisError, check_nominal
 from models.beam import Beam, assemble
 from models.measured.frf import frf_of, rayleigh, read_frf, write_frf
 from models.measured.io import read_beam, read_modal, write_modal
-from models.modal import ModalDataError, corrupt, scale_mismatch
+from models.modal import ModalDataError, corrupt
 from models.transfer import transfer_modal_data
 from tests.tvsid.test_gap_cli import SPEC
 from tvsid.cli import main
@@ -98,10 +98,10 @@ def _read(kind, path, original):
         return read_frf(path)
     if kind == "beam":
         beam = read_beam(path)
-        f = transfer_modal_data(beam, 3, [0.0, beam.length]).frequencies_hz
-        factor = scale_mismatch(original.frequencies_hz, f)  # the diagnosis's gate
-        if factor is not None:
-            raise DiagnosisError(f"{path}: factor {factor:.3g}")
+        try:
+            check_nominal(beam, original)  # the diagnosis's gate
+        except DiagnosisError as exc:
+            raise DiagnosisError(f"{path}: {exc}") from None
         return beam
     return read_modal(path)
 
