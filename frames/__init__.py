@@ -25,6 +25,7 @@ from .frame import (
     ActiveValue,
     Explanation,
     Frame,
+    Trial,
     c3_linearization,
     explain,
     send,
@@ -35,6 +36,6 @@ from .kb import KnowledgeBase, dotted_name, resolve_dotted
 __all__ = [
     "FACETS", "NOTHING", "QUALIFIERS", "ActiveValue", "Explanation", "Frame",
     "FrameError", "InheritanceError", "KnowledgeBase", "KnowledgeBaseError",
-    "RequireError", "SlotMissing", "UnknownFrame", "UnknownSelector",
+    "RequireError", "SlotMissing", "Trial", "UnknownFrame", "UnknownSelector",
     "c3_linearization", "dotted_name", "explain", "resolve_dotted", "send", "send_all",
 ]

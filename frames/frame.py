@@ -330,9 +330,13 @@ class Frame:
             Frame._demon_started(-1)
         self._memo[slot] = value  # the read acceleration is set by _find, outside wrappers
         reads.pairs.add((self, slot))  # a new value or default here would shadow it
-        for frame, read in reads.pairs:
-            frame._dependents.setdefault(read, set()).add((self, slot))
+        self._depend(reads.pairs, slot)
         return value
+
+    def _depend(self, pairs, slot):
+        """Register this frame's memo of ``slot`` with every (frame, slot) it read."""
+        for frame, read in pairs:
+            frame._dependents.setdefault(read, set()).add((self, slot))
 
     # -- invalidation --------------------------------------------------------------
     def _invalidate(self, slot):
@@ -545,6 +549,37 @@ class Frame:
     def send(self, selector, *args, **kwargs):
         """Send a message to this frame (see :func:`send`)."""
         return send(self, selector, *args, **kwargs)
+
+
+class Trial(Frame):
+    """A child of ``parent`` with ``slots`` of its own, held by no knowledge base: the
+    parent's values, demons and methods answer for it as for a child made by
+    :meth:`KnowledgeBase.create`, and nothing of the knowledge base changes.  It is no
+    frame's child, and its demons' results are memoized in it alone, registered with no
+    other frame (which therefore never invalidates them: a trial answers for one
+    evaluation, while the knowledge base stands still).  What an estimate is scored as:
+    a model at trial values of its parameters, from any number of threads at once.
+
+    >>> from frames import KnowledgeBase
+    >>> kb = KnowledgeBase()
+    >>> _ = kb.create("spring_mass", slots={"k": 100.0, "m": 1.0})
+    >>> Trial(kb["spring_mass"], {"m": 4.0}).get("m"), len(kb), kb["spring_mass"].get("m")
+    (4.0, 1, 1.0)
+    """
+
+    __slots__ = ()
+
+    def __init__(self, parent, slots=None):
+        super().__init__(f"{parent.name}~trial", parent.kb)
+        self.parents = (parent,)
+        self.precedence = (self, *parent.precedence)
+        for slot, value in (slots or {}).items():
+            self.put(slot, value)
+
+    def _depend(self, pairs, slot):
+        for frame, read in pairs:
+            if frame is self:
+                self._dependents.setdefault(read, set()).add((self, slot))
 
 
 def explain(frame, slot):

@@ -247,3 +247,20 @@ def test_create_link_unlink_delete_and_graph(diamond):
     kb.delete("left")
     assert removed == [("left", "left")]
     assert set(kb.graph().edges) == {("top", "right")}
+
+
+def test_a_trial_child_answers_for_its_parent_and_changes_nothing():
+    """A Trial reads its parent's values, defaults and demons with its own values on top,
+    and leaves the knowledge base as it was: no frame, no child link, no memo."""
+    from frames import KnowledgeBase, Trial
+
+    kb = KnowledgeBase()
+    root = kb.create("structure", slots={"E": 2.0, "m": 1.0})
+    root.define("omega", if_needed=lambda f, s: (f.get("E") / f.get("m")) ** 0.5)
+    child = kb.create("heavy", ["structure"], slots={"m": 4.0})
+    assert child.get("omega") == pytest.approx(0.5 ** 0.5)
+    before = (kb.names(), [c.name for c in root._children], dict(root._dependents))
+    t = Trial(child, {"m": 8.0})
+    assert t.get("omega") == pytest.approx(0.25 ** 0.5) and t.get("E") == 2.0
+    assert (kb.names(), [c.name for c in root._children], dict(root._dependents)) == before
+    assert child.get("omega") == pytest.approx(0.5 ** 0.5)  # the parent's memo untouched
