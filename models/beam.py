@@ -14,13 +14,14 @@ End conditions: ``clamped`` (w = theta = 0), ``pinned`` (w = 0), ``sliding`` (th
 
 from __future__ import annotations
 
-import functools
 import math
 import numbers
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+
+from .cache import SHARED
 
 __all__ = [
     "END_CONDITIONS",
@@ -303,8 +304,10 @@ class FEModel:
         if positions.size and (positions.min() < -1e-12 or positions.max() > self.beam.length
                                + 1e-12):
             raise ValueError(f"positions must lie on the beam [0, {self.beam.length}] m")
-        return _interpolation(np.asarray(self.nodes, dtype=float).tobytes(),
-                              np.asarray(self.free, dtype=np.intp).tobytes(), positions.tobytes())
+        key = (np.asarray(self.nodes, dtype=float).tobytes(),
+               np.asarray(self.free, dtype=np.intp).tobytes(), positions.tobytes())
+        return self.extra.get("cache", SHARED).get("interpolation", key,
+                                                   lambda: _interpolation(*key))
 
     def element_matrix(self, e, which="K"):
         """Element ``e``'s stiffness (``"K"``) or mass (``"M"``) block in the free DOFs."""
@@ -328,7 +331,6 @@ class FEModel:
         return int(hit[0])
 
 
-@functools.lru_cache(maxsize=256)
 def _interpolation(nodes_bytes, free_bytes, positions_bytes):
     nodes, positions = np.frombuffer(nodes_bytes), np.frombuffer(positions_bytes)
     free = np.frombuffer(free_bytes, dtype=np.intp)
@@ -405,28 +407,28 @@ def _shape_rows(nodes, x):
     return w, t
 
 
-def _mesh(beam, n_elements):
+def _mesh(beam, n_elements, cache):
     """Uniform nodes plus a node at every attachment and segment boundary (read-only).
 
     A uniform node closer than 0.3 of an element to such a feature is moved onto it
     rather than kept beside it (an attachment that close to an end gets no node: the end
-    stays): a sliver element (0.1 mm in a 3 mm mesh, stiffness
-    ~1e7 times its neighbours') drowns the low eigenvalues in round-off (a mass with
-    rotary inertia 0.1 mm off a node put the first mode 15% low)."""
-    return _nodes(beam.length, tuple(a.position for a in beam.attachments),
-                  tuple((s.start, s.end) for s in beam.segments), n_elements)
+    stays): a sliver element's stiffness grows as 1/h^3 (a 0.1 mm element in a 3 mm mesh
+    is ~1e7 times its neighbours') and drowns the low eigenvalues in round-off
+    (tests/models/test_roots.py: a mass near an end cuts no sliver element)."""
+    key = (beam.length, tuple(a.position for a in beam.attachments),
+           tuple((s.start, s.end) for s in beam.segments), n_elements)
+    return cache.get("nodes", key, lambda: _nodes(*key))
 
 
-@functools.lru_cache(maxsize=1024)
 def _nodes(L, attached, segments, n_elements):
     """:func:`_mesh` of a beam of length ``L`` with attachments at ``attached`` and
-    ``segments`` (start, end), cached (a fit moves one mass along a fixed mesh)."""
+    ``segments`` (start, end)."""
     base = np.linspace(0.0, L, n_elements + 1)
     h = L / n_elements
     # an attachment within 0.3 of an element of an end (which stays) gets no node of its
     # own: it acts inside the end element through the shape functions, where a node of
-    # its own would cut a sliver (a tip mass 0.9 mm inside a 33 mm mesh put mode 1 1.2%
-    # off, and made the response jump as the mass moved past 0.3 h)
+    # its own would cut a sliver element; the response then also varies smoothly as the
+    # attachment moves past 0.3 h, which a fit of its position needs
     inner = [x for x in attached if 0.3 * h <= x <= L - 0.3 * h or x in (0.0, L)]
     extra = np.unique(inner + [x for s in segments for x in s])
     if extra.size:
@@ -444,13 +446,12 @@ def _nodes(L, attached, segments, n_elements):
 
 
 
-@functools.lru_cache(maxsize=256)
 def _elements(beam, nodes_bytes, theory, lumped):
     """The element part of ``assemble`` (K and M over all DOFs before attachments and
-    supports, and the element blocks), cached: a fit that moves a mass or stiffens a spring
-    reassembles only those (an eigen-sensitivity's matrix difference costs 0.1 ms, not 0.5).
-    ``beam`` carries no attachments and free ends: the key is what the elements depend
-    on."""
+    supports, and the element blocks).  Cached by ``assemble``: a fit that moves a mass or
+    stiffens a spring reassembles only those (an eigen-sensitivity's matrix difference
+    costs 0.1 ms, not 0.5); ``beam`` carries no attachments and free ends, so the key is
+    what the elements depend on."""
     nodes = np.frombuffer(nodes_bytes)
     n = 2 * len(nodes)
     K, M = np.zeros((n, n)), np.zeros((n, n))
@@ -481,7 +482,7 @@ def _elements(beam, nodes_bytes, theory, lumped):
     return K, M, ke, me, which
 
 
-def assemble(beam, n_elements=40, *, theory="euler", lumped=False, nodes=None):
+def assemble(beam, n_elements=40, *, theory="euler", lumped=False, nodes=None, cache=None):
     """Finite-element matrices of ``beam`` with at least ``n_elements`` elements.
 
     Parameters
@@ -497,6 +498,9 @@ def assemble(beam, n_elements=40, *, theory="euler", lumped=False, nodes=None):
     nodes : array, optional
         Explicit node positions (m), from 0 to L, instead of the uniform mesh; segments
         must start and end at nodes, attachments may sit inside elements.
+    cache : models.cache.ModelCache, optional
+        Where the mesh, the element matrices and the interpolation matrices are kept
+        (default :data:`models.cache.SHARED`).
 
     Returns
     -------
@@ -515,8 +519,9 @@ def assemble(beam, n_elements=40, *, theory="euler", lumped=False, nodes=None):
         raise ValueError(f"n_elements must be a whole number from 1 to {MAX_ELEMENTS} (the "
                          f"matrices are dense), got {n_elements!r}")
     n_elements = int(n_elements)
+    cache = SHARED if cache is None else cache
     if nodes is None:
-        nodes = _mesh(beam, n_elements)
+        nodes = _mesh(beam, n_elements, cache)
     else:
         nodes = np.asarray(nodes, dtype=float)
         tol = 1e-9 * beam.length
@@ -528,8 +533,9 @@ def assemble(beam, n_elements=40, *, theory="euler", lumped=False, nodes=None):
                    if min(np.min(abs(nodes - sg.start)), np.min(abs(nodes - sg.end))) > tol]
         if missing:
             raise ValueError(f"segments must start and end at nodes: {missing}")
-    K, M, ke, me, which = _elements(replace(beam, attachments=(), left="free", right="free"),
-                                    nodes.tobytes(), theory, lumped)
+    key = (replace(beam, attachments=(), left="free", right="free"), nodes.tobytes(), theory,
+           lumped)
+    K, M, ke, me, which = cache.get("elements", key, lambda: _elements(*key))
     K, M = K.copy(), M.copy()
     n, lengths = 2 * len(nodes), np.diff(nodes)
     rows_of_attachments = []
@@ -556,11 +562,10 @@ def assemble(beam, n_elements=40, *, theory="euler", lumped=False, nodes=None):
     elements = _Pieces(ke, me, which, tuple(free), lengths.size)
     attachments = [(a, n_w[free], n_t[free]) for a, n_w, n_t in rows_of_attachments]
     return FEModel(beam, nodes, M[np.ix_(free, free)], K[np.ix_(free, free)], free, theory,
-                   lumped, {"elements": elements, "attachments": attachments})
+                   lumped, {"elements": elements, "attachments": attachments, "cache": cache})
 
 
-@functools.lru_cache(maxsize=256)
-def elements_for(beam, n_modes, *, at_least=1, error=1e-4):
+def elements_for(beam, n_modes, *, at_least=1, error=1e-4, cache=None):
     """The fewest uniform elements (at least ``at_least``) whose frequency error at mode
     ``n_modes`` stays within ``error`` (relative).
 
@@ -569,18 +574,23 @@ def elements_for(beam, n_modes, *, at_least=1, error=1e-4):
     length): 3.4e-5 at mode 5 of a cantilever on 30 elements, 1% at mode 20, as
     ``tests/models/test_modal.py`` checks against transfer matrices.  ``k`` is read off a
     first solve, ``(omega^2 m / EI)^(1/4)`` with the beam's own section (FE frequencies lie
-    above the exact ones, so the estimate errs on the fine side).  Cached by its arguments
-    (a Beam is a value).
+    above the exact ones, so the estimate errs on the fine side).  Kept in ``cache``
+    (default :data:`models.cache.SHARED`) by its arguments (a Beam is a value).
 
     >>> b = Beam(1.2, 0.019, 0.0048, 69e9, 2710)
     >>> elements_for(b, 6, at_least=30), elements_for(b, 20, at_least=30)
     (30, 100)
     """
-    n0 = max(int(at_least), int(n_modes) // 2 + 2)
-    f, _ = assemble(beam, n0).modes(n_modes)
-    omega = 2 * math.pi * float(f[-1])
-    k = (omega**2 * beam.mass_per_length / beam.EI) ** 0.25
-    return max(int(at_least), math.ceil(k * beam.length / (1440 * error) ** 0.25))
+    cache = SHARED if cache is None else cache
+
+    def count():
+        n0 = max(int(at_least), int(n_modes) // 2 + 2)
+        f, _ = assemble(beam, n0, cache=cache).modes(n_modes)
+        omega = 2 * math.pi * float(f[-1])
+        k = (omega**2 * beam.mass_per_length / beam.EI) ** 0.25
+        return max(int(at_least), math.ceil(k * beam.length / (1440 * error) ** 0.25))
+
+    return cache.get("elements_for", (beam, int(n_modes), int(at_least), float(error)), count)
 
 
 class _Pieces(Sequence):

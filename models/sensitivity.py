@@ -38,18 +38,20 @@ def _step(value, low, high, log):
     return -h if value + h > high else h
 
 
-def modal_sensitivities(make_beam, values, n_modes, positions, *, bounds, logs=None,
-                        theory="euler", n_elements=30, lazy=False):
+def modal_sensitivities(make_beam, values, n_modes, positions, *, parameters,
+                        theory="euler", n_elements=30, lazy=False, cache=None):
     """The modal data of ``make_beam(values)`` (FE, ``n_elements``, shapes at
     ``positions`` scaled to a largest entry of +1) and its derivatives: ``(md, dF, dS)``
     with ``dF`` (modes, k) in Hz per parameter unit and ``dS`` (sensors, modes, k).
-    ``bounds`` [(low, high)] keep the difference steps inside the parameters' ranges.
-    ``lazy=True``: ``(md, derivatives)`` with ``derivatives()`` giving ``(dF, dS)`` when
-    called (an optimizer's rejected trial point never needs them)."""
+    ``parameters`` (each with ``low``, ``high`` and ``log``: :class:`search.stats.Parameter`)
+    keep the difference steps inside their ranges.  ``lazy=True``: ``(md, derivatives)``
+    with ``derivatives()`` giving ``(dF, dS)`` when called (an optimizer's rejected trial
+    point never needs them).  ``cache``: where the assemblies' pieces are kept
+    (:class:`models.cache.ModelCache`)."""
     values = np.asarray(values, dtype=float)
-    k = values.size
-    logs = [False] * k if logs is None else list(logs)
-    fe = assemble(make_beam(list(values)), n_elements, theory=theory)
+    bounds = [(p.low, p.high) for p in parameters]
+    logs = [p.log for p in parameters]
+    fe = assemble(make_beam(list(values)), n_elements, theory=theory, cache=cache)
     lam, phi = scipy.linalg.eigh(fe.K, fe.M, driver="gvd")
     if lam[0] < -1e-8 * max(abs(lam[-1]), 1.0):
         raise ValueError(f"K is not positive semi-definite (eigenvalue {lam[0]:.4g}): an axial "
@@ -69,14 +71,14 @@ def modal_sensitivities(make_beam, values, n_modes, positions, *, bounds, logs=N
                    source=f"{fe!r} (sensitivities)")
     def derivatives():
         return _derivatives(make_beam, values, bounds, logs, theory, n_elements, positions,
-                            fe, lam, phi, sel, T, U, c, peak_at, md)
+                            fe, lam, phi, sel, T, U, c, peak_at, md, cache)
     if lazy:
         return md, derivatives
     return (md, *derivatives())
 
 
 def _derivatives(make_beam, values, bounds, logs, theory, n_elements, positions, fe, lam,
-                 phi, sel, T, U, c, peak_at, md):
+                 phi, sel, T, U, c, peak_at, md, cache):
     k = values.size
     cols = np.arange(sel.size)
     dF, dS = np.zeros((sel.size, k)), np.zeros((U.shape[0], sel.size, k))
@@ -89,7 +91,7 @@ def _derivatives(make_beam, values, bounds, logs, theory, n_elements, positions,
         for h in (step, -step):  # the other side when a step leaves the solvable (buckling)
             try:
                 column = _column(make_beam, values, p, h, theory, n_elements, positions,
-                                 fe, sel, md)
+                                 fe, sel, md, cache)
                 break
             except (ValueError, np.linalg.LinAlgError):
                 column = None
@@ -112,7 +114,7 @@ def _derivatives(make_beam, values, bounds, logs, theory, n_elements, positions,
     return dF, dS
 
 
-def _column(make_beam, values, p, h, theory, n_elements, positions, fe, sel, md):
+def _column(make_beam, values, p, h, theory, n_elements, positions, fe, sel, md, cache):
     """Parameter ``p`` moved by ``h``: ("matrices", the model on the same nodes), or --
     when the move shifts the mesh (a segment's end must sit on a node) -- ("modal", dF,
     dS) from the modal data's difference."""
@@ -120,10 +122,11 @@ def _column(make_beam, values, p, h, theory, n_elements, positions, fe, sel, md)
     moved[p] += h
     beam = make_beam(list(moved))
     try:
-        return "matrices", assemble(beam, theory=theory, nodes=fe.nodes)
+        return "matrices", assemble(beam, theory=theory, nodes=fe.nodes, cache=cache)
     except ValueError as exc:
         if "segments must start and end at nodes" not in str(exc):
             raise
-    md2 = fe_modal_data(assemble(beam, n_elements, theory=theory), sel.size, positions)
+    md2 = fe_modal_data(assemble(beam, n_elements, theory=theory, cache=cache), sel.size,
+                        positions)
     s2 = md2.shapes * np.sign(np.sum(md2.shapes * md.shapes, axis=0))
     return "modal", (md2.frequencies_hz - md.frequencies_hz) / h, (s2 - md.shapes) / h

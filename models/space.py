@@ -17,7 +17,7 @@ model only.  Units: m, kg, Pa, kg/m^3, Hz.
 
 from __future__ import annotations
 
-from functools import lru_cache
+import weakref
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -25,6 +25,7 @@ from scipy.interpolate import CubicSpline
 from frames import KnowledgeBase
 
 from .beam import Beam, assemble, elements_for, fe_modal_data
+from .cache import ModelCache
 from .exact import exact_modal_data, frequencies, has_closed_form
 
 __all__ = [
@@ -124,23 +125,35 @@ def response_demon(frame, slot):
     return _response(b, positions, frame.get("n_modes"), frame.get("n_elements"), frame.name)
 
 
-@lru_cache(maxsize=512)
-def _response_at(beam, positions, n, n_elements, name):
-    return _response(beam, np.asarray(positions), n, n_elements, name)
+def space_cache(kb):
+    """The :class:`models.cache.ModelCache` of a model space's knowledge base: its models'
+    responses, kept while the knowledge base lives (one per space, made on first use, or
+    the one given to :func:`beam_space`); keyed by the beam, the positions, the mode
+    count, the element count and the model's name."""
+    cache = _CACHES.get(kb)
+    if cache is None:
+        cache = _CACHES.setdefault(kb, ModelCache())
+    return cache
+
+
+_CACHES = weakref.WeakKeyDictionary()  # knowledge base -> its ModelCache
 
 
 def respond_at(frame, call_next, positions=None, n_modes=None):
     """The ``respond_at`` message: the model's ModalData at ``positions`` (m; default the
     space's own sensors) with ``n_modes`` modes (default the space's): the measurement is
-    an argument, never written into the space.  Cached by the beam and the arguments (a
-    model read at the sensors of one measurement is computed once)."""
+    an argument, never written into the space.  Kept in the space's cache
+    (:func:`space_cache`): a model read at the sensors of one measurement is computed
+    once."""
     b = frame.get("beam")
     if positions is None:
         positions = np.asarray(frame.get("sensor_fractions")) * b.length
     positions = np.clip(np.asarray(positions, dtype=float), 0.0, b.length)  # round-off
     n = frame.get("n_modes") if n_modes is None else int(n_modes)
-    return _response_at(b, tuple(float(x) for x in positions), n, frame.get("n_elements"),
-                        frame.name)
+    x = tuple(float(v) for v in positions)
+    n_elements, name = frame.get("n_elements"), frame.name
+    return space_cache(frame.kb).get("response", (b, x, n, n_elements, name), lambda: _response(
+        b, np.asarray(x), n, n_elements, name))
 
 
 def fe_model_method(frame, call_next, n_elements=None):
@@ -253,10 +266,12 @@ def estimate_location(frame, call_next, measured):
                                    n_elements=frame.get("n_elements"))
 
 
-def beam_space(*, n_modes=5, n_elements=40, beam=None):
+def beam_space(*, n_modes=5, n_elements=40, beam=None, cache=None):
     """The knowledge base of Fig. 7's beam model space plus ClSpring (outside R).
 
-    ``beam`` overrides the common parameters s (a dict with the keys of PAPER_BEAM).
+    ``beam`` overrides the common parameters s (a dict with the keys of PAPER_BEAM);
+    ``cache`` (a :class:`models.cache.ModelCache`) holds its models' responses (default:
+    one of its own, :func:`space_cache`).
 
     >>> kb = beam_space()
     >>> round(float(kb["supported"].get("response").frequencies_hz[0]), 3)
@@ -265,6 +280,8 @@ def beam_space(*, n_modes=5, n_elements=40, beam=None):
     'structure'
     """
     kb = KnowledgeBase()
+    if cache is not None:
+        _CACHES[kb] = cache
     common = dict(PAPER_BEAM if beam is None else beam)
     root = kb.create("structure", slots=common | {
         "sensor_fractions": list(SENSOR_FRACTIONS), "n_modes": n_modes,

@@ -1,6 +1,8 @@
 """Eigen-sensitivities against central differences of the FE modal data (another path:
 two more eigen-solves per parameter, on each point's own mesh)."""
 
+from collections import namedtuple
+
 import numpy as np
 import pytest
 
@@ -10,6 +12,7 @@ from models.sensitivity import modal_sensitivities
 BEAM = Beam(length=1.2, width=0.019, height=0.0048, youngs_modulus=69e9, density=2710.0)
 X = np.linspace(0, 1.2, 11)
 L = BEAM.length
+Parameter = namedtuple("Parameter", "name low high log", defaults=(False,))  # as search's
 
 CASES = {  # make_beam, values, bounds, log flags
     "mass and its position": (lambda v: BEAM.with_mass(v[0], v[1]), [0.37 * L, 0.05],
@@ -30,8 +33,9 @@ CASES = {  # make_beam, values, bounds, log flags
 def test_sensitivities_match_central_differences(name):
     make, values, bounds, logs = CASES[name]
     theory = "timoshenko" if "Timoshenko" in name else "euler"
-    md, dF, dS = modal_sensitivities(make, values, 8, X, bounds=bounds, logs=logs,
-                                     theory=theory)
+    box = [Parameter(f"p{i}", lo, hi, log=lg) for i, ((lo, hi), lg) in enumerate(zip(
+        bounds, logs, strict=True))]
+    md, dF, dS = modal_sensitivities(make, values, 8, X, parameters=box, theory=theory)
     ref = fe_modal_data(assemble(make(values), 30, theory=theory), 8, X)
     # the full decomposition (gvd) and the subset one (evr) agree to round-off: a lowest
     # eigenvalue 1e8 times below the highest is known to ~1e-16 * 1e8 relative
@@ -54,5 +58,5 @@ def test_a_step_past_buckling_is_taken_on_the_other_side():
     pcr = np.pi**2 * BEAM.EI / (4 * L**2)
     make = lambda v: BEAM.with_axial_load(v[0])  # noqa: E731
     md, dF, _ = modal_sensitivities(make, [-0.999 * pcr], 4, X,
-                                    bounds=[(-pcr, 10 * pcr)], logs=[False])
+                                    parameters=[Parameter("P (N)", -pcr, 10 * pcr)])
     assert np.all(dF[:, 0] > 0)  # tension stiffens every mode
