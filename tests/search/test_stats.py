@@ -9,7 +9,8 @@ import pytest
 from models.modal import ModalData, corrupt
 from models.space import beam_space
 from models.transfer import transfer_modal_data
-from search.stats import Noise, fit, judge, noise_of, residuals
+from search.noise import lack_of_fit
+from search.stats import Candidate, Fitted, Noise, fit, judge, noise_of, residuals
 from tvsid.idbench import cases, measure, run_study
 from tvsid.modelid import StatisticalObjective, identify_model
 
@@ -81,7 +82,7 @@ def test_p_values_of_the_true_form_are_uniform_under_the_stated_noise():
         measured = corrupt(exact, 3.0, seed=trial, distribution="normal")
         noise = noise_of(measured, 0.03, 0.03)
         f = StatisticalObjective(KB, measured, noise).fit(KB["supported"])
-        p.append(judge([f], measured, noise).p_value["supported"])
+        p.append(judge([f], measured, noise)["supported"].p_value)
     p = np.asarray(p)
     print(f"p < 0.05 in {np.mean(p < 0.05):.0%}, median p {np.median(p):.2f}")
     assert np.mean(p < 0.05) <= 0.15 and 0.3 < np.median(p) < 0.7
@@ -122,7 +123,7 @@ def test_a_fit_reports_standard_errors_that_cover_the_truth():
 
 def test_a_fit_without_parameters_is_one_call():
     exact = _case("supported", np.random.default_rng(1))
-    f = fit("x", lambda v: exact, exact, Noise(0.01, 0.01, "stated"))
+    f = fit(Candidate("x", (), lambda v: exact), exact, Noise(0.01, 0.01, "stated"))
     assert f.evaluations == 1 and f.k == 0 and f.dof == exact.n_modes * exact.shapes.shape[0]
 
 
@@ -160,9 +161,7 @@ def _synthetic(rng, n=6, m=10):
 
 
 def _fit_of(rng, name, k, rms_f, rms_s, n=6, m=10):
-    from search.stats import Fit
-
-    return Fit(name, {f"p{i}": 1.0 for i in range(k)}, _shaped(rng, rms_f, n),
+    return Fitted(name, {f"p{i}": 1.0 for i in range(k)}, _shaped(rng, rms_f, n),
                _shaped(rng, rms_s, (m, n)), rng.standard_normal((n + n * m, k)))
 
 
@@ -179,7 +178,7 @@ def test_frequencies_more_precise_than_shapes_get_their_own_level():
     got = judge([nominal, right, pair], measured, Noise(None, None, "estimated"))
     assert got.noise.model == "right" and got.noise.freq != got.noise.shape
     assert 0.006 < got.noise.freq < 0.011 and 0.03 < got.noise.shape < 0.045
-    assert got.p_value["none"] < 0.01 and got.best == "right"
+    assert got["none"].p_value < 0.01 and got.best == "right"
     # one level will do when both are alike: no split
     rng = np.random.default_rng(8)
     measured = _synthetic(rng)
@@ -189,8 +188,6 @@ def test_frequencies_more_precise_than_shapes_get_their_own_level():
 
 
 def test_the_lack_of_fit_test_rejects_shapes_rougher_than_their_pure_error():
-    from search.stats import lack_of_fit
-
     rng = np.random.default_rng(3)
     measured = _synthetic(rng)
     noise = Noise(0.01, 0.037, "estimated")
