@@ -6,18 +6,8 @@ A user's own effect is a :class:`Effect`, a frame of the effect net like the lib
 ``diagnose(nominal, measured, library=EFFECTS + (mine,))``."""
 
 from .diagnose import Diagnosis, DiagnosisError, diagnose
-from .effects import (
-    EFFECTS,
-    FAMILIES,
-    Effect,
-    FitResult,
-    effect_space,
-    effects_of,
-    fit_effect,
-    response_of,
-)
+from .effects import EFFECTS, FAMILIES, Effect, effect_space, effects_of
 from .localize import gap_terms, residual_forces
 
-__all__ = ["EFFECTS", "FAMILIES", "Diagnosis", "DiagnosisError", "Effect", "FitResult", "diagnose",
-           "effect_space", "effects_of", "fit_effect", "gap_terms", "residual_forces",
-           "response_of"]
+__all__ = ["EFFECTS", "FAMILIES", "Diagnosis", "DiagnosisError", "Effect", "diagnose",
+           "effect_space", "effects_of", "gap_terms", "residual_forces"]

@@ -2,8 +2,9 @@
 parameters, their physical bounds and a fit, held as frames in a discrimination net.
 
 Glossary: an effect maps (nominal Beam, parameter values) to an augmented Beam (and the
-beam theory to use); values live in a box of physical bounds; fitting minimises a gap J
-on training modes (scipy.optimize, bounded; stiffnesses and masses in log space).
+beam theory to use); its parameters live in a box of physical bounds
+(:meth:`Effect.parameters_on`, stiffnesses and masses in log space), where the diagnosis
+fits them (:mod:`gap.diagnose`).
 
 Families (the net's first level) and effects (its second): boundary
 (support_flexibility; rotational_restraint of a pinned end; translational_flexibility of a
@@ -20,15 +21,10 @@ import math
 import re
 from dataclasses import dataclass, replace
 
-import numpy as np
-from scipy.optimize import minimize, minimize_scalar
-
 from frames import KnowledgeBase
-from models.beam import assemble, fe_modal_data
-from models.exact import exact_modal_data, has_closed_form
+from search.stats import Parameter
 
-__all__ = ["EFFECTS", "FAMILIES", "Effect", "FitResult", "effect_space", "effects_of",
-           "fit_effect", "from_unit", "response_of"]
+__all__ = ["EFFECTS", "FAMILIES", "Effect", "effect_space", "effects_of"]
 
 
 def _tip(beam):
@@ -117,19 +113,23 @@ class Effect:
     def label(self):
         return f"{self.name}@{self.where}" if self.where else self.name
 
-    def checked_bounds(self, beam):
-        """``bounds(beam)``, checked: one finite (low, high) per parameter, low < high,
-        low > 0 where fitted in log space."""
+    def parameters_on(self, beam):
+        """The effect's parameters on ``beam``: one :class:`search.stats.Parameter` per
+        name, its bounds ``bounds(beam)`` checked (finite, low < high, low > 0 where
+        fitted in log space); a located effect's first is located."""
         out = [tuple(float(v) for v in b) for b in self.bounds(beam)]
         if len(out) != len(self.parameters):
             raise ValueError(f"effect {self.label}: bounds gave {len(out)} ranges for "
                              f"{len(self.parameters)} parameters")
-        for name, (lo, hi), lg in zip(self.parameters, out, self.log, strict=True):
+        box = []
+        for i, (name, (lo, hi), lg) in enumerate(zip(self.parameters, out, self.log,
+                                                     strict=True)):
             if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi) or (lg and lo <= 0):
                 raise ValueError(f"effect {self.label}: parameter {name!r} has bounds "
                                  f"({lo:g}, {hi:g}); expected finite low < high"
                                  + (", low > 0 (log)" if lg else ""))
-        return out
+            box.append(Parameter(name, lo, hi, log=bool(lg), located=self.located and i == 0))
+        return tuple(box)
 
     def at_sensors(self, positions):
         """A sensor-dependent effect bound to the sensor ``positions`` (m): an ordinary
@@ -157,8 +157,8 @@ def _at(apply, positions, beam, values):
 def _end_effect(beam, side):
     """How a spring enters at an end: the end's new condition and which spring."""
     kind = getattr(beam, side)
-    # a sliding end holds its slope: its flexibility is a rotational spring (it was a
-    # translational one, which is a free end's spring, not a guided end's)
+    # a sliding end holds its slope: its flexibility is a rotational spring (a
+    # translational one is a free end's spring, not a guided end's)
     return {"clamped": ("pinned", "rotational"), "pinned": ("free", "translational"),
             "free": ("free", "translational"), "sliding": ("free", "rotational")}.get(kind)
 
@@ -250,8 +250,8 @@ EFFECTS = (
            ("position (m)", "factor on EI", "width (m)"),
            lambda b: [(0.0, b.length), (0.05, 1.0), (0.02 * b.length, 0.3 * b.length)],
            (False, False, True), _local_loss, located=True),
-    # from 0.95 of the beam's own buckling load in compression to 50 pinned-pinned loads
-    # of tension (a compression of 0.3 Pcr was outside the old -0.2 Pcr bound)
+    # from 0.95 of the beam's own buckling load in compression (a compressed member may
+    # carry most of it) to 50 pinned-pinned loads of tension
     Effect("axial_load", "stiffness", "", ("axial load (N, tension +)",),
            lambda b: [(-0.95 * _buckling(b), 50.0 * _pcr(b))], (False,),
            lambda b, v: b.with_axial_load(v[0])),
@@ -284,111 +284,3 @@ def effect_space(library=EFFECTS):
 def effects_of(kb):
     """The Effects of an effect net's leaf frames, in the order they were made."""
     return [f.get("impl") for f in kb if f.get("impl") is not None]
-
-
-def response_of(beam, n_modes, positions, *, theory="euler", n_elements=40):
-    """Modal data of a beam: closed form where one exists (Euler-Bernoulli), FE otherwise."""
-    if theory == "euler" and has_closed_form(beam):
-        return exact_modal_data(beam, n_modes, positions)
-    return fe_modal_data(assemble(beam, n_elements, theory=theory), n_modes, positions)
-
-
-@dataclass(frozen=True)
-class FitResult:
-    effect: Effect
-    values: list
-    train: float  # the gap on the training modes after the fit
-    beam: object
-
-    @property
-    def parameters(self):
-        return dict(zip(self.effect.parameters, (float(v) for v in self.values),
-                        strict=True))
-
-    @property
-    def location(self):
-        """Where on the beam the effect acts (m from the left end), or None."""
-        if self.effect.where == "both":  # both ends: no one place
-            return None
-        if self.effect.where:
-            return 0.0 if self.effect.where == "left" else float(self.beam.length)
-        if self.effect.located:
-            return float(self.values[0])
-        return None
-
-    def to_dict(self):
-        return {"effect": self.effect.name, "where": self.effect.where or None,
-                "parameters": self.parameters, "location": self.location, "J": self.train}
-
-
-def from_unit(effect, bounds, u):
-    out = []
-    for (lo, hi), lg, x in zip(bounds, effect.log, np.clip(u, 0.0, 1.0), strict=True):
-        out.append(math.exp(math.log(lo) + x * (math.log(hi) - math.log(lo))) if lg
-                   else lo + x * (hi - lo))
-    return out
-
-
-# what the optimizers are told of a response that cannot be computed (or a gap with no
-# pairable mode): far worse than any real gap, but finite.  Brent's parabolic step
-# subtracts function values, and an infinite one made NaN (scipy's RuntimeWarning, which
-# reached users); reported back as inf
-UNREACHABLE = 1e100
-
-
-def fit_effect(effect, beam, gap, *, n_modes, positions, n_elements=30, scan=13):
-    """Fit ``effect`` on ``beam`` to minimise ``gap(ModalData)`` within its bounds.
-
-    One-parameter effects: a scan of ``scan`` points then Brent's method.  Two or more
-    parameters: a scan of the first (a position, usually) with the second optimised at
-    each (the others at their lower bounds), then a bounded Nelder-Mead polish of all.
-    A response that cannot be computed (a compression past buckling) counts as infinitely
-    far.
-    """
-    if not effect.applicable(beam):
-        raise ValueError(f"{effect.label} does not apply to a {beam.left}-{beam.right} beam")
-    bounds = effect.checked_bounds(beam)
-    cache = {}
-
-    def J(u):
-        key = tuple(np.round(np.atleast_1d(u), 10))
-        if key not in cache:
-            values = from_unit(effect, bounds, np.atleast_1d(u))
-            try:
-                md = response_of(effect.apply(beam, values), n_modes, positions,
-                                 theory=effect.theory, n_elements=n_elements)
-                value = float(gap(md))
-            except (ValueError, RuntimeError, np.linalg.LinAlgError):
-                value = math.inf
-            cache[key] = value if value < UNREACHABLE else UNREACHABLE
-        return cache[key]
-
-    k = len(bounds)
-    if k == 0:
-        values, best = [], J(np.zeros(0))
-    elif k == 1:
-        grid = np.linspace(0, 1, scan)
-        vals = [J([g]) for g in grid]
-        i = int(np.argmin(vals))
-        res = minimize_scalar(lambda u: J([u]), bounds=(grid[max(i - 1, 0)],
-                                                        grid[min(i + 1, scan - 1)]),
-                              method="bounded", options={"xatol": 1e-4})
-        u = [res.x] if res.fun <= vals[i] else [grid[i]]
-        values, best = from_unit(effect, bounds, u), min(res.fun, vals[i])
-    else:
-        candidates = []
-        rest = [0.0] * (k - 2)  # further parameters start at their lower bounds
-        for g in np.linspace(0.02, 0.98, scan):
-            res = minimize_scalar(lambda u, g=g: J([g, u, *rest]), bounds=(0.0, 1.0),
-                                  method="bounded", options={"xatol": 1e-3})
-            candidates.append((res.fun, [g, res.x, *rest]))
-        candidates.sort(key=lambda c: c[0])
-        polished = []
-        for _, u0 in candidates[:2]:  # the best two scan points (symmetry gives twins)
-            res = minimize(J, u0, method="Nelder-Mead", bounds=[(0, 1)] * k,
-                           options={"xatol": 1e-4, "fatol": 1e-6, "maxiter": 200})
-            polished.append((res.fun, res.x))
-        best, u = min(polished, key=lambda c: c[0])
-        values = from_unit(effect, bounds, u)
-    best = math.inf if best >= UNREACHABLE else float(best)
-    return FitResult(effect, list(values), best, effect.apply(beam, values))

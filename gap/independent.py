@@ -223,13 +223,15 @@ def hidden(case, exact):
     dof (the data could not show the effect; ``none`` is then an answer too)."""
     from scipy import stats as st
 
-    from search.stats import Noise, fit
+    from models.beam import elements_for
+    from models.cache import ModelCache
+    from search.stats import Candidate, Noise, fit
 
-    from .effects import response_of
-
-    md = response_of(case.nominal, case.n_modes + 2, exact.positions, n_elements=30)
+    n = case.n_modes + 2
+    md = ModelCache().modal_data(case.nominal, elements_for(case.nominal, n, at_least=30), n,
+                                 exact.positions)
     noise = Noise(case.noise_freq, case.noise_shape, "stated")
-    f = fit("none", lambda v: md, exact, noise)
+    f = fit(Candidate("none", (), lambda v: md), exact, noise)
     return f.chi2(noise, exact) < st.chi2.isf(0.01, f.dof) - f.dof
 
 

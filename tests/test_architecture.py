@@ -58,3 +58,43 @@ def test_the_application_layer_has_public_entry_points():
 
     assert tvsid.identify is identify and tvsid.Tracker is Tracker
     assert tvsid.diagnose is diagnose and set(tvsid.__all__) <= set(dir(tvsid)) | {"__version__"}
+
+
+LIBRARY = ("frames", "models", "search", "paramid", "gap", "tvsid")
+
+
+def test_rules_are_written_once_and_parameters_are_declared():
+    """Parameters are :class:`search.stats.Parameter` s, not tuples recognised by length or
+    by a name's suffix, and the gap diagnosis has one fitting engine."""
+    import re
+
+    shapes = re.compile(r"len\(p\) > 3|endswith\(\"position \(m\)\"\)|engine == \"scan\"|"
+                        r"EQUIVALENT_ODDS >=|\* EQUIVALENT_ODDS")
+    offenders = [f"{p.relative_to(ROOT)}:{i}" for pkg in LIBRARY
+                 for p in (ROOT / pkg).rglob("*.py")
+                 for i, line in enumerate(p.read_text().splitlines(), 1)
+                 if shapes.search(line) and p.name != "evidence.py"
+                 and not (p.name == "stats.py" and "within_odds" in line)]
+    assert offenders == []
+
+
+def test_the_diagnosis_reads_top_down():
+    """gap/diagnose.py: every module-level function calls only functions defined below it
+    (the steps first, their parts after), and its six steps are public."""
+    import ast
+    import importlib
+
+    d = importlib.import_module("gap.diagnose")  # the attribute gap.diagnose is the function
+    tree = ast.parse(Path(d.__file__).read_text())
+    defined = {n.name: n.lineno for n in tree.body if isinstance(n, ast.FunctionDef)}
+    up = []
+    for fn in (n for n in tree.body if isinstance(n, ast.FunctionDef | ast.ClassDef)):
+        for node in ast.walk(fn):
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
+                name = node.func.id
+                if name in defined and defined[name] < fn.lineno and name != fn.name:
+                    up.append(f"{fn.name} calls {name} (line {defined[name]})")
+    assert up == []
+    steps = ["prepare", "localize", "candidates", "fit", "judge", "select", "report"]
+    assert [s for s in steps if s in d.__all__] == steps
+    assert sorted(steps, key=defined.get) == steps

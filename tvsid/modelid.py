@@ -3,25 +3,24 @@
 from __future__ import annotations
 
 import logging
-import uuid
-from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
-from frames import KnowledgeBase, KnowledgeBaseError, SlotMissing
+from frames import KnowledgeBase, KnowledgeBaseError, SlotMissing, Trial
 from models.modal import ModalData, ModalDataError, mismatch_message, scale_mismatch
 from models.space import beam_space
 from search.net import discrimination_net
 from search.objectives import KINDS, _response, modal_objective
-from search.stats import ALPHA, fit, judge, noise_of
+from search.statobjective import StatisticalObjective, heuristic_estimate
+from search.stats import ALPHA, judge, noise_of, select
 from search.strategies import best_first, exhaustive, hill_climb
 
-__all__ = ["ALPHA", "DEFAULT_THRESHOLD", "OBJECTIVES", "STRATEGIES", "Estimate",
-           "StatisticalObjective", "ModelIdentification", "apriori_beam",
-           "check_sensors", "describe",
-           "identify_model", "load_space", "root_of"]
+__all__ = ["ALPHA", "DEFAULT_THRESHOLD", "OBJECTIVES", "STRATEGIES", "Estimate", "Evidence",
+           "ModelIdentification", "PaperJ", "StatisticalObjective", "apriori_beam",
+           "check_sensors", "describe", "identify_model", "load_space", "objective_for",
+           "root_of"]
 
 log = logging.getLogger(__name__)
 
@@ -93,14 +92,6 @@ def check_plausible(kb, measured, space="beam"):
         raise ModalDataError(mismatch_message(measured.source, factor, "every model"))
 
 
-def _estimate(frame, measured):
-    """The heuristic (mass kg, position m or None) of a frame with an added mass."""
-    if measured.shapes is not None or frame.get("right") == "free":
-        mass, where = frame.send("estimate_mass", measured)
-        return float(mass), None if where is None else float(where)
-    return float(frame.get("added_mass")), None  # frequencies cannot place the mass
-
-
 def _fit_mass(frame, measured, objective, kb):
     """The added mass (kg) of ``frame``, at the frame's own position, that minimises J
     on frequency-only data (where no heuristic can place the mass, the prototype's value
@@ -115,8 +106,8 @@ def _fit_mass(frame, measured, objective, kb):
     def J(mass):
         mass = float(round(mass, 12))
         if mass not in cache:
-            with Estimate(frame.name, {"mass": mass, "position": None}).frame(kb) as child:
-                cache[mass] = float(objective(child))
+            child = Estimate(frame.name, {"mass": mass, "position": None}).frame(kb)
+            cache[mass] = float(objective(child))
         return cache[mass]
 
     grid = np.concatenate([[0.0], beam_mass * np.geomspace(1e-3, 2.0, 24)])
@@ -148,23 +139,12 @@ def apriori_beam(frame, added_mass=None):
     return replace(beam, attachments=others).with_mass(float(where), float(added_mass["mass"]))
 
 
-@contextmanager
-def transient(kb, model, slots):
-    """A child frame of ``model`` with ``slots`` set, outside the space, for the length of
-    a ``with`` block (a unique name, so concurrent evaluations never collide)."""
-    name = f"{model}~estimate~{uuid.uuid4().hex[:12]}"
-    child = kb.create(name, [model], slots=dict(slots) | {"in_space": False})
-    try:
-        yield child
-    finally:
-        kb.delete(child.name)
-
-
 @dataclass(frozen=True)
 class Estimate:
     """A model of the space at the continuous parameters estimated from one measurement
     (its added mass and position): the one value an estimate is held as.  Its frame (a
-    transient child of the model's prototype) and its beam follow from it."""
+    :class:`frames.Trial` child of the model's prototype, in no knowledge base) and its
+    beam follow from it."""
 
     model: str
     added_mass: dict | None = None  # {"mass": kg, "position": m or None}
@@ -179,9 +159,9 @@ class Estimate:
         return out
 
     def frame(self, kb):
-        """The estimate as a transient child frame of its model (demons and methods answer
-        as for the model, with the estimated values); removed afterwards."""
-        return transient(kb, self.model, self.slots(kb))
+        """The estimate as a trial child of its model (demons and methods answer as for
+        the model, with the estimated values); the knowledge base is left as it is."""
+        return Trial(kb[self.model], self.slots(kb))
 
     def beam(self, kb):
         """The estimate's beam: the model's, its added mass replaced by the estimate."""
@@ -200,84 +180,12 @@ class EstimatedObjective:
     def __call__(self, frame):
         if not _has_mass(frame):
             return self.objective(frame)
-        mass, where = _estimate(frame, self.measured)
+        mass, where = heuristic_estimate(frame, self.measured)
         if self.measured.shapes is None and frame.get("right") != "free":
             mass = _fit_mass(frame, self.measured, self.objective, self.kb)
         estimate = Estimate(frame.name, {"mass": mass, "position": where})
         self.estimates[frame.name] = estimate.added_mass
-        with estimate.frame(self.kb) as child:
-            return self.objective(child)
-
-
-def continuous_parameters(frame):
-    """A model frame's continuous parameters: its ``continuous`` slot, a list of
-    ``[slot, low, high]`` or ``[slot, low, high, "log"]`` in the slot's units (none when
-    it has no such slot)."""
-    try:
-        spec = frame.get("continuous")
-    except SlotMissing:
-        return []
-    out = []
-    for p in spec or ():
-        if (not isinstance(p, (list, tuple)) or len(p) not in (3, 4)
-                or not isinstance(p[0], str) or not all(isinstance(v, (int, float))
-                                                        for v in p[1:3])
-                or not p[1] < p[2] or (len(p) == 4 and (p[3] != "log" or p[1] <= 0))):
-            raise KnowledgeBaseError(f"frame {frame.name!r}: each 'continuous' entry must "
-                                     f"be [slot, low, high] or [slot, low, high, 'log'] with "
-                                     f"low < high (and low > 0 for log), got {p!r}")
-        out.append(tuple(p))
-    return out
-
-
-class StatisticalObjective:
-    """-2 ln(evidence) (BIC) of a model frame at its best-fit continuous parameters, the
-    measurement's noise weighing its residuals (:mod:`search.stats`).  The heuristics
-    (eq. 61, the node shift of Fig. 9) seed each fit, and so does the parent's point (a
-    mass of zero).  Each model is fitted once; the fits are kept by model name."""
-
-    def __init__(self, kb, measured, noise):
-        self.kb, self.measured, self.noise = kb, measured, noise
-        self.fits = {}
-
-    def seeds(self, frame, parameters):
-        names = [p[0] for p in parameters]
-        proto = {n: frame.get(n) for n in names}
-        seeds = [tuple(0.0 if n in ("added_mass",) else proto[n] for n in names)]
-        if "added_mass" in names and frame.understands("estimate_mass") and (
-                self.measured.shapes is not None or frame.get("right") == "free"):
-            mass, where = _estimate(frame, self.measured)
-            guess = dict(proto, added_mass=mass)
-            if where is not None and "mass_position_fraction" in names:
-                guess["mass_position_fraction"] = where / frame.get("length")
-            seeds.insert(0, tuple(guess[n] for n in names))
-            if "mass_position_fraction" in names:  # the mirror image: same frequencies
-                mirror = dict(guess, mass_position_fraction=1 - guess["mass_position_fraction"])
-                seeds.append(tuple(mirror[n] for n in names))
-        return seeds
-
-    def fit(self, frame):
-        if frame.name in self.fits:
-            return self.fits[frame.name]
-        parameters = continuous_parameters(frame)
-        names = [p[0] for p in parameters]
-        measured = self.measured
-
-        def evaluate(values):
-            if not values:
-                return _response(frame, "response", measured)
-            with transient(self.kb, frame.name, dict(zip(names, values, strict=True))) as c:
-                return _response(c, "response", measured)
-
-        result = fit(frame.name, evaluate, measured, self.noise, parameters,
-                     self.seeds(frame, parameters) if parameters else ())
-        self.fits[frame.name] = result
-        return result
-
-    def __call__(self, frame):
-        # unknown noise levels: provisionally the other's (or 1%); the judgement afterwards
-        # estimates them, and orders the models again
-        return self.fit(frame).bic(self.noise, self.measured)
+        return self.objective(estimate.frame(self.kb))
 
 
 def added_mass_of(frame, fit, std=None):
@@ -328,6 +236,8 @@ class ModelIdentification:
     result: object = field(default=None, repr=False, compare=False)  # the SearchResult
     kb: object = field(default=None, repr=False, compare=False)
     judgement: object = field(default=None, repr=False, compare=False)
+    # the noise was read off this judgement's own fits (so the answer's fit is no test)
+    untested: bool = field(default=False, repr=False, compare=False)
 
     KEYS = ("model", "boundary", "added_mass", "J", "evaluations", "exact", "path",
             "strategy", "threshold", "searched", "equivalent", "noise", "chi2", "dof",
@@ -355,7 +265,7 @@ def describe(frame, measured, estimates=None):
     if estimates and frame.name in estimates:
         added = dict(estimates[frame.name])
     elif _has_mass(frame):
-        mass, where = _estimate(frame, measured)
+        mass, where = heuristic_estimate(frame, measured)
         added = {"mass": mass, "position": where}
     return {"left": side("left"), "right": side("right")}, added
 
@@ -373,51 +283,196 @@ def space_net(kb):
     return discrimination_net(kb, parameters, root=root.name)
 
 
+class Evidence:
+    """The statistical judgement (``--objective chi2``, the default): each model at its
+    best fit against the measurement's noise (:mod:`search.stats`), the search ordered by
+    evidence, the answer by :func:`search.stats.select`, exact when its fit passes at
+    ``alpha``.  The noise: the file's, else ``noise_freq`` / ``noise_shape`` (relative),
+    else the ``noise`` carried from an earlier estimate (a tracker's), else estimated; the
+    first estimate is carried on (:meth:`carry`)."""
+
+    kind = "chi2"
+
+    def __init__(self, *, alpha=ALPHA, noise_freq=None, noise_shape=None, noise=None):
+        self.alpha, self.stated, self.carried = alpha, (noise_freq, noise_shape), noise
+
+    def noise(self, measured):
+        noise = noise_of(measured, *self.stated)
+        if not noise.known(measured) and self.carried is not None:
+            return self.carried
+        return noise
+
+    def carry(self, identification):
+        """Keep the noise estimated in ``identification`` for the measurements after it
+        (an instrument's noise: a model judged with a noise read off its own residual
+        would always pass, and a change would go unnoticed)."""
+        j = identification.judgement
+        if self.carried is None and j is not None and j.estimated_here:
+            self.carried = j.noise
+
+    def identify(self, measured, kb, net, strategy, *, previous=None, executor=None):
+        """The search by evidence, then the judgement of every model it evaluated."""
+        noise = self.noise(measured)
+        J = StatisticalObjective(kb, measured, noise)
+        if noise.known(measured):
+            # the search ends at the first leaf whose fit passes (a model that passes is
+            # expanded first, so its children, which contain it, are weighed against it);
+            # a leaf that fails is passed over
+            def goal(key, value):
+                return J.fit(net.frame(key)).p_value(noise, measured) >= self.alpha
+
+            result = STRATEGIES[strategy](net, J, executor=executor, **(
+                {} if strategy == "exhaustive" else {"goal": goal}))
+        else:
+            # a noise still to be estimated cannot stop a search early (the best model
+            # seen so far would pass by its own residual): every model of the net is
+            # weighed
+            result = exhaustive(net, J, executor=executor)
+        fits = [J.fit(kb[n]) for n in evaluated_models(result)]  # workers' fits: not shared
+        # the answer once the noise is complete (the search's order used provisional
+        # levels where they were unknown)
+        verdict = select(judge(fits, measured, noise, alpha=self.alpha))
+        return self.result(verdict, kb, measured, strategy=strategy, search=result,
+                           evaluations=result.evaluations, path=net_path(net, verdict.answer))
+
+    def check(self, kb, net, current, measured, strategy):
+        """The current model (an :class:`Estimate`) judged on a new measurement at its
+        best fit, with its neighbours in the net (its parent model and its children):
+        kept when it is the answer, passes, and that is a test.  (kept,
+        ModelIdentification)."""
+        name = current.model
+        near = [name, *[p for p in net.graph.predecessors(name) if p != net.root],
+                *net.graph.successors(name)]
+        noise = self.noise(measured)
+        J = StatisticalObjective(kb, measured, noise)
+        verdict = select(judge([J.fit(kb[n]) for n in near], measured, noise,
+                               alpha=self.alpha))
+        kept = verdict.answer == name and verdict.passes and verdict.testable
+        return kept, self.result(verdict, kb, measured, strategy=strategy,
+                                 evaluations=len(near), path=[name], searched=False)
+
+    def gap_noise(self, model, noise_freq, noise_shape):
+        """The (frequency, shape) levels the gap diagnosis of ``model``'s misfit uses, or
+        None when it is to estimate them afresh (a noise read off the answer's own
+        residual leaves its fit untested: a structure outside the space is absorbed into
+        the estimate; the diagnosis then reads the noise off the best of its candidates,
+        "none" the model as it is, so that one judgement says whether the space lacks an
+        effect)."""
+        if model.untested:
+            return None
+        return (model.noise["freq"] or noise_freq, model.noise["shape"] or noise_shape)
+
+    def result(self, verdict, kb, measured, *, strategy, search=None, evaluations, path,
+               searched=True):
+        """A :class:`ModelIdentification` of a :class:`search.stats.Verdict`."""
+        name, j = verdict.answer, verdict.judgement
+        rec = verdict.record
+        frame = kb[name]
+        boundary, _ = describe(frame, measured)
+        added = added_mass_of(frame, rec.fitted, rec.std)
+        if verdict.equivalent:  # reported beside the answer, with the probabilities
+            log.info("%s: the data cannot tell %s from %s (%s)", measured.source, name,
+                     ", ".join(verdict.equivalent), ", ".join(
+                         f"P = {j[n].probability:.2f}" for n in [name, *verdict.equivalent]))
+        log.info("identified %s (chi2 = %.4g, dof %d, p = %.3g)", name, rec.chi2, rec.dof,
+                 rec.p_value)
+        return ModelIdentification(
+            name, boundary, added, rec.chi2, evaluations, verdict.passes, path, strategy,
+            j.critical(name), searched, verdict.equivalent, noise=j.noise.to_dict(),
+            chi2=rec.chi2, dof=rec.dof, p_value=rec.p_value, probabilities=j.probabilities,
+            fit_evaluations=sum(r.fitted.evaluations for r in j),
+            objective=self.kind, alpha=j.alpha, result=search, kb=kb, judgement=j,
+            untested=j.estimated_here and self.carried is None)
+
+
+class PaperJ:
+    """The paper's J (eq. 29, ``--objective relative``; or its kin ``absolute``,
+    ``mac``): each model with an added mass at the heuristics' estimate of it, exact when J
+    is at most ``threshold``."""
+
+    def __init__(self, kind="relative", *, threshold=DEFAULT_THRESHOLD):
+        if kind not in KINDS:
+            raise ValueError(f"unknown objective {kind!r}; expected one of {OBJECTIVES}")
+        self.kind = kind
+        self.threshold = DEFAULT_THRESHOLD if threshold is None else threshold
+
+    def carry(self, identification):
+        """Nothing to carry: J knows no noise."""
+
+    def identify(self, measured, kb, net, strategy, *, previous=None, executor=None):
+        J = EstimatedObjective(kb, measured, modal_objective(measured, kind=self.kind))
+        options = {"threshold": self.threshold, "executor": executor}
+        if strategy != "exhaustive" and previous is not None:
+            options["previous"] = previous
+        result = STRATEGIES[strategy](net, J, **options)
+        equivalent = _equivalent(net, result, J, self.threshold, measured)
+        boundary, added = describe(result.frame, measured, J.estimates)
+        log.info("identified %s (J = %.4g, C = %d)", result.name, result.J,
+                 result.evaluations)
+        if equivalent:
+            log.warning("%s: the data cannot tell %s from %s: each meets the threshold J <= "
+                        "%g", measured.source, result.name, ", ".join(equivalent),
+                        self.threshold)
+        return ModelIdentification(result.name, boundary, added, result.J,
+                                   result.evaluations, result.exact, result.path, strategy,
+                                   self.threshold, result.searched, equivalent,
+                                   objective=self.kind, result=result, kb=kb)
+
+    def check(self, kb, net, current, measured, strategy):
+        """The current model at this measurement's heuristic estimate of its added mass:
+        kept when its J meets the threshold."""
+        name = current.model
+        boundary, added = describe(kb[name], measured)
+        j = modal_objective(measured, kind=self.kind)(Estimate(name, added).frame(kb))
+        kept = j <= self.threshold
+        return kept, ModelIdentification(name, boundary, added, j, 1, kept, [name], strategy,
+                                         self.threshold, False, [], objective=self.kind,
+                                         kb=kb)
+
+    def gap_noise(self, model, noise_freq, noise_shape):
+        """J knows no noise: the stated levels (else the gap's defaults)."""
+        return (noise_freq, noise_shape)
+
+
+def objective_for(kind="chi2", *, threshold=DEFAULT_THRESHOLD, alpha=ALPHA, noise_freq=None,
+                  noise_shape=None, noise=None):
+    """The objective an identification is judged by: :class:`Evidence` for ``"chi2"``,
+    else :class:`PaperJ` of that kind."""
+    if kind not in OBJECTIVES:
+        raise ValueError(f"unknown objective {kind!r}; expected one of {OBJECTIVES}")
+    if kind == "chi2":
+        return Evidence(alpha=alpha, noise_freq=noise_freq, noise_shape=noise_shape,
+                        noise=noise)
+    return PaperJ(kind, threshold=threshold)
+
+
 def identify_model(measured, space="beam", *, strategy="best-first",
                    threshold=DEFAULT_THRESHOLD, kind="chi2", alpha=ALPHA, noise_freq=None,
-                   noise_shape=None, noise=None, previous=None, kb=None, executor=None):
+                   noise_shape=None, noise=None, previous=None, kb=None, executor=None,
+                   objective=None):
     """Search the model space for the model that best matches ``measured``.
 
     ``kind="chi2"`` (the default) judges each model at its best fit against the
-    measurement's noise (:mod:`search.stats`): the search orders models by evidence and
-    goes down to a leaf, the answer is exact when its fit passes at significance
-    ``alpha``, and probabilities are given over the models evaluated.  The noise is the
-    file's, else ``noise_freq`` / ``noise_shape`` (relative), else estimated.  The other
-    kinds are the paper's J (eq. 29, "relative") judged by ``threshold``.  ``noise`` (a
-    :class:`search.stats.Noise`) overrides all that (the tracker's carried estimate).
+    measurement's noise (:class:`Evidence`); the other kinds are the paper's J (eq. 29,
+    "relative") judged by ``threshold`` (:class:`PaperJ`).  ``noise`` (a
+    :class:`search.stats.Noise`) is used where the file and the statement give none (a
+    tracker's carried estimate); ``objective`` (an :class:`Evidence` or :class:`PaperJ`)
+    replaces all of those options.
 
     Returns a :class:`ModelIdentification`.  ``executor`` (any concurrent.futures Executor, a
     Dask client's included) evaluates each expanded node's children concurrently.
     """
     if strategy not in STRATEGIES:
         raise ValueError(f"unknown strategy {strategy!r}; expected one of {list(STRATEGIES)}")
-    if kind not in OBJECTIVES:
-        raise ValueError(f"unknown objective {kind!r}; expected one of {OBJECTIVES}")
+    if objective is None:
+        objective = objective_for(kind, threshold=threshold, alpha=alpha,
+                                  noise_freq=noise_freq, noise_shape=noise_shape, noise=noise)
     kb = kb if kb is not None else load_space(space)
     root = root_of(kb)
     check_sensors(root, measured)
     check_plausible(kb, measured, space)
-    net = space_net(kb)
-    if kind == "chi2":
-        if noise is None:
-            noise = noise_of(measured, noise_freq, noise_shape)
-        return _identify_statistically(measured, kb, net, strategy, alpha, noise, executor)
-    threshold = DEFAULT_THRESHOLD if threshold is None else threshold
-    J = EstimatedObjective(kb, measured, modal_objective(measured, kind=kind))
-    options = {"threshold": threshold, "executor": executor}
-    if strategy != "exhaustive" and previous is not None:
-        options["previous"] = previous
-    result = STRATEGIES[strategy](net, J, **options)
-    equivalent = _equivalent(net, result, J, threshold, measured)
-    boundary, added = describe(result.frame, measured, J.estimates)
-    log.info("identified %s (J = %.4g, C = %d)", result.name, result.J, result.evaluations)
-    if equivalent:
-        log.warning("%s: the data cannot tell %s from %s: each meets the threshold J <= %g",
-                    measured.source, result.name, ", ".join(equivalent), threshold)
-    return ModelIdentification(result.name, boundary, added, result.J, result.evaluations,
-                               result.exact, result.path, strategy, threshold,
-                               result.searched, equivalent, objective=kind, result=result,
-                               kb=kb)
+    return objective.identify(measured, kb, space_net(kb), strategy, previous=previous,
+                              executor=executor)
 
 
 def evaluated_models(result):
@@ -430,60 +485,12 @@ def evaluated_models(result):
     return list(dict.fromkeys(names))
 
 
-def _identify_statistically(measured, kb, net, strategy, alpha, noise, executor):
-    """The search by evidence, then the judgement of every model it evaluated."""
-    J = StatisticalObjective(kb, measured, noise)
-    if noise.known(measured):
-        # the search ends at the first leaf whose fit passes (a model that passes is
-        # expanded first, so its children, which contain it, are weighed against it); a
-        # leaf that fails is passed over
-        def goal(key, value):
-            return J.fit(net.frame(key)).p_value(noise, measured) >= alpha
-
-        result = STRATEGIES[strategy](net, J, executor=executor,
-                                      **({} if strategy == "exhaustive" else {"goal": goal}))
-    else:
-        # a noise still to be estimated cannot stop a search early (the best model seen so
-        # far would pass by its own residual): every model of the net is weighed
-        result = exhaustive(net, J, executor=executor)
-    fits = [J.fit(kb[n]) for n in evaluated_models(result)]  # workers' fits are not shared
-    # the answer: the most probable model evaluated, once the noise is complete (the
-    # search's order used provisional levels where they were unknown)
-    verdict = judge(fits, measured, noise, alpha=alpha)
-    return from_judgement(verdict, kb, measured, strategy=strategy, result=result,
-                          evaluations=result.evaluations, path=net_path(net, verdict.best))
-
-
 def net_path(net, name):
     """Model names from the net's root down to ``name``."""
     path = [name]
     while path[0] != net.root:
         path.insert(0, next(iter(net.graph.predecessors(path[0]))))
     return [net.name(k) for k in path]
-
-
-def from_judgement(verdict, kb, measured, *, strategy, result=None, evaluations, path,
-                   searched=True):
-    """A :class:`ModelIdentification` of a :class:`search.stats.Judgement`."""
-    name = verdict.best
-    frame = kb[name]
-    f = verdict.fits[name]
-    boundary, _ = describe(frame, measured)
-    added = added_mass_of(frame, f, verdict.std[name])
-    if verdict.equivalent:  # reported beside the answer, with the probabilities
-        log.info("%s: the data cannot tell %s from %s (%s)", measured.source, name,
-                    ", ".join(verdict.equivalent), ", ".join(
-                        f"P = {verdict.probabilities[n]:.2f}"
-                        for n in [name, *verdict.equivalent]))
-    log.info("identified %s (chi2 = %.4g, dof %d, p = %.3g)", name, verdict.chi2[name],
-             verdict.dof[name], verdict.p_value[name])
-    return ModelIdentification(
-        name, boundary, added, verdict.chi2[name], evaluations, verdict.passes, path,
-        strategy, verdict.critical(), searched, verdict.equivalent,
-        noise=verdict.noise.to_dict(), chi2=verdict.chi2[name], dof=verdict.dof[name],
-        p_value=verdict.p_value[name], probabilities=dict(verdict.probabilities),
-        fit_evaluations=sum(x.evaluations for x in verdict.fits.values()),
-        objective="chi2", alpha=verdict.alpha, result=result, kb=kb, judgement=verdict)
 
 
 def _equivalent(net, result, J, threshold, measured):

@@ -18,7 +18,14 @@ from gap import diagnose
 from models.beam import assemble
 from paramid import EquationError, ParamIdError, ef, guyan
 
-from .modelid import ALPHA, DEFAULT_THRESHOLD, ModelIdentification, apriori_beam, identify_model
+from .modelid import (
+    ALPHA,
+    DEFAULT_THRESHOLD,
+    ModelIdentification,
+    apriori_beam,
+    identify_model,
+    objective_for,
+)
 
 __all__ = ["PENALTY", "Identification", "ParameterEstimate", "apriori_beam", "common_fe",
            "errors", "identify", "parameter_only"]
@@ -221,7 +228,7 @@ def errors(truth, positions, apriori, M, K, *, n_modes=5):
 def identify(measured, space="beam", *, strategy="best-first", threshold=DEFAULT_THRESHOLD,
              truth=None, previous=None, kb=None, identifier=None, noise_freq=None,
              noise_shape=None, executor=None, diagnose_gap=True, kind="chi2", alpha=ALPHA,
-             noise=None):
+             noise=None, objective=None):
     """Model ID then parameter ID of one measurement.
 
     ``executor`` (a concurrent.futures Executor) evaluates search children and fits the
@@ -239,27 +246,21 @@ def identify(measured, space="beam", *, strategy="best-first", threshold=DEFAULT
     alone (no matrices can be identified without shapes: ``estimate`` None).
     ``diagnose_gap=False`` leaves the diagnosis out (the paper's method alone).
     """
-    model = identify_model(measured, space, strategy=strategy, threshold=threshold,
-                           kind=kind, alpha=alpha, noise_freq=noise_freq,
-                           noise_shape=noise_shape, noise=noise, previous=previous, kb=kb,
-                           executor=executor)
-    # the noise read off the answer's own residual leaves its fit untested (a structure
-    # outside the space is absorbed into the estimate); the gap diagnosis then estimates
-    # the noise afresh from the best of its candidates -- "none" the model as it is -- so
-    # the same judgement says whether the space lacks an effect
-    untested = kind == "chi2" and model.judgement is not None and \
-        model.judgement.estimated_here and noise is None
-    if not untested:  # the judgement's noise for the gap, else the default
-        if model.noise is not None:
-            noise_freq = model.noise["freq"] or noise_freq
-            noise_shape = model.noise["shape"] or noise_shape
-        noise_freq = DIAGNOSIS_NOISE[0] if noise_freq is None else noise_freq
-        noise_shape = DIAGNOSIS_NOISE[1] if noise_shape is None else noise_shape
+    if objective is None:
+        objective = objective_for(kind, threshold=threshold, alpha=alpha,
+                                  noise_freq=noise_freq, noise_shape=noise_shape, noise=noise)
+    model = identify_model(measured, space, strategy=strategy, previous=previous, kb=kb,
+                           executor=executor, objective=objective)
+    levels = objective.gap_noise(model, noise_freq, noise_shape)
+    if levels is not None:  # else the diagnosis estimates the noise afresh
+        levels = tuple(d if v is None else v for v, d in zip(levels, DIAGNOSIS_NOISE,
+                                                              strict=True))
     beam = apriori_beam(model.frame, model.added_mass)
     if measured.shapes is None or measured.positions is None:
         return Identification.of(model, None, beam, None)
     gap = None
-    if diagnose_gap and (untested or not model.exact) and measured.n_modes >= 3:
+    if diagnose_gap and (levels is None or not model.exact) and measured.n_modes >= 3:
+        noise_freq, noise_shape = levels or (None, None)
         gap = diagnose(beam, measured, noise_freq=noise_freq, noise_shape=noise_shape,
                        alpha=alpha, executor=executor)
         if gap.beam is not None:

@@ -25,19 +25,15 @@ import time
 from pathlib import Path
 
 from paramid import ParamIdError
-from search.objectives import modal_objective
-from search.stats import ALPHA, Noise, judge, noise_of
+from search.stats import ALPHA, Noise
 
 from .errors import JournalError
 from .modelid import (
     DEFAULT_THRESHOLD,
     Estimate,
-    ModelIdentification,
-    StatisticalObjective,
     check_sensors,
-    describe,
-    from_judgement,
     load_space,
+    objective_for,
     root_of,
     space_net,
 )
@@ -290,10 +286,10 @@ class Tracker:
         self.kind, self.alpha = kind, alpha
         self.executor = executor
         self.noise = {"noise_freq": noise_freq, "noise_shape": noise_shape}
-        # unstated noise is estimated at the first searched epoch and carried on (the
-        # instrument's noise): a model judged with noise read off its own residual would
-        # always pass, and a changed structure would go unnoticed
-        self.estimated_noise = None
+        # unstated noise is estimated at the first searched epoch and carried on
+        # (Evidence.carry)
+        self.objective = objective_for(kind, threshold=threshold, alpha=alpha,
+                                       noise_freq=noise_freq, noise_shape=noise_shape)
         self.kb = load_space(space)
         self.net = space_net(self.kb)
         self.current = None  # an Estimate: the identified model at its estimated values
@@ -322,10 +318,10 @@ class Tracker:
             if (isinstance(src, dict) and "estimated" in src.values()
                     and isinstance(n.get("freq"), int | float)
                     and isinstance(n.get("shape"), int | float)):
-                self.estimated_noise = Noise(float(n["freq"]), float(n["shape"]),
-                                             src.get("freq", "estimated"),
-                                             dof=n.get("dof"), model=n.get("model"),
-                                             shape_source=src.get("shape"))
+                self.objective.carried = Noise(float(n["freq"]), float(n["shape"]),
+                                               src.get("freq", "estimated"),
+                                               dof=n.get("dof"), model=n.get("model"),
+                                               shape_source=src.get("shape"))
                 return
 
     def header(self, **run):
@@ -354,27 +350,6 @@ class Tracker:
         value: nothing is written into the knowledge base)."""
         self.current = Estimate(model, added)
 
-    def _noise(self, measured):
-        noise = noise_of(measured, self.noise["noise_freq"], self.noise["noise_shape"])
-        if not noise.known(measured) and self.estimated_noise is not None:
-            return self.estimated_noise
-        return noise
-
-    def _check_current(self, measured):
-        """The current model judged on this epoch at its best fit, with its neighbours in
-        the net (its parent model and its children): kept when it passes at ``alpha`` and
-        none of them is more probable.  Returns (kept, ModelIdentification)."""
-        name = self.current.model
-        parent = self.net.graph.predecessors(name)
-        near = [name, *[p for p in parent if p != self.net.root],
-                *self.net.graph.successors(name)]
-        J = StatisticalObjective(self.kb, measured, self._noise(measured))
-        verdict = judge([J.fit(self.kb[n]) for n in near], measured, J.noise,
-                        alpha=self.alpha)
-        kept = verdict.best == name and verdict.passes and verdict.testable
-        return kept, from_judgement(verdict, self.kb, measured, strategy=self.strategy,
-                                    evaluations=len(near), path=[name], searched=False)
-
     def step(self, measured, *, time_s=None, file=None, truth=None, source=None):
         """One epoch: returns (and journals) its record.
 
@@ -389,34 +364,20 @@ class Tracker:
         kept, checked, checks = False, None, 0
         if self.current is not None:
             check_sensors(root_of(self.kb), measured)
-            if self.kind == "chi2":
-                kept, checked = self._check_current(measured)
-                checks = checked.evaluations
-            else:
-                name = self.current.model
-                boundary, added = describe(self.kb[name], measured)
-                current = Estimate(name, added)  # the current model at this epoch's estimate
-                with current.frame(self.kb) as frame:
-                    j_current = modal_objective(measured, kind=self.kind)(frame)
-                kept, checks = j_current <= self.threshold, 1
-                checked = ModelIdentification(name, boundary, added, j_current, 1, kept,
-                                              [name], self.strategy, self.threshold, False,
-                                              [], objective=self.kind, kb=self.kb)
+            kept, checked = self.objective.check(self.kb, self.net, self.current, measured,
+                                                 self.strategy)
+            checks = checked.evaluations
         if kept:
             res = checked
             self.current = Estimate(res.model, res.added_mass)
             estimate = parameter_only(measured, self.current.beam(self.kb), truth=truth)
             gap = None
         else:
-            noise = self._noise(measured) if self.kind == "chi2" else None
-            res = identify(measured, self.space, strategy=self.strategy,
-                           threshold=self.threshold, truth=truth, kb=self.kb,
-                           executor=self.executor, kind=self.kind, alpha=self.alpha,
-                           noise=noise, **self.noise)
+            res = identify(measured, self.space, strategy=self.strategy, truth=truth,
+                           kb=self.kb, executor=self.executor, objective=self.objective,
+                           alpha=self.alpha, **self.noise)
             estimate, gap = res.estimate, res.gap
-            if (self.kind == "chi2" and self.estimated_noise is None
-                    and res.judgement.estimated_here):
-                self.estimated_noise = res.judgement.noise
+            self.objective.carry(res)
             self._adopt(res.model, res.added_mass)
         out = {k: getattr(res, k) for k in RECORD_KEYS}
         out["outside_space"] = bool(getattr(res, "outside_space", False))

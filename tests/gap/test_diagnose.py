@@ -102,20 +102,22 @@ def test_a_mass_with_rotary_inertia_starts_from_the_point_masss_fit_and_fits_no_
     from added_mass's end point, not scanned, and contains it (a radius near zero), so it
     never fits the training modes worse; a tip mass with a 4 cm radius needs the radius."""
     from gap import EFFECTS
-    from gap.diagnose import _Problem, fit_candidates
-    from search.stats import Noise
+    from gap.diagnose import candidates, fit, localize, prepare
 
     truth = BEAM.with_mass(0.83, 0.7, rotary_inertia=0.7 * 0.04**2)
-    md = measured(truth)
-    noise = Noise(0.005, 0.03, "stated")
-    problem = _Problem(md, [0, 1, 2, 3], [4, 5], 0.005, 0.03, 8, 30, noise)
-    pair = [e for e in EFFECTS if e.name in ("added_mass", "rotary_mass")]
-    point, rotary = fit_candidates(BEAM, problem, pair)
-    assert rotary.fit.effect.name == "rotary_mass"
+    problem = prepare(BEAM, measured(truth), noise_freq=0.005, noise_shape=0.03,
+                      pairs=False, library=[e for e in EFFECTS
+                                            if e.name in ("added_mass", "rotary_mass")])
+    found = localize(problem)
+    fits = fit(problem, candidates(problem, found), found)
+    point, rotary = fits.trained["added_mass"], fits.trained["rotary_mass"]
     assert rotary.train <= point.train * (1 + 1e-9)
-    x, m, r = rotary.fit.values
+    x, m, r = rotary.values
     assert x == pytest.approx(0.83, abs=0.05) and m == pytest.approx(0.7, rel=0.2)
-    print(point.fit.values, rotary.fit.values, point.train, rotary.train)
+    # and on every mode: the child's chi-square no worse than its parent's
+    assert fits.full["rotary_mass"].chi2(problem.noise, problem.measured) <= \
+        fits.full["added_mass"].chi2(problem.noise, problem.measured) * (1 + 1e-9)
+    print(point.values, rotary.values, point.train, rotary.train)
 
 
 @pytest.mark.parametrize("n_modes", [5, pytest.param(20, marks=pytest.mark.slow)])

@@ -85,8 +85,9 @@ def run_report(parts=PARTS, progress=None, workers=2):
         ga = timed("gap", gap.run)
         for r in [r for r in ga["rows"] if r["modes"] == 6]:
             table.append(_row("gap", f"diagnosis, 6 modes, whole library, {r['case']}",
-                              r["lsq_s"], "s", "the earlier path (engine='scan')", r["scan_s"],
-                              f"<= {r['target_s']:g} s", r["lsq_s"] <= r["target_s"]))
+                              r["diagnosis_s"], "s", "one cold FE solve of the nominal",
+                              r["solve_s"], f"<= {r['target_s']:g} s",
+                              r["diagnosis_s"] <= r["target_s"]))
         scaling["gap"] = ga
     if "distributed" in parts:
         from . import distributed
