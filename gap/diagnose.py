@@ -60,6 +60,11 @@ __all__ = ["NONE_LEVEL", "Diagnosis", "DiagnosisError", "Fits", "GapJudgement", 
 log = logging.getLogger(__name__)
 
 NONE_LEVEL = 2.0  # a nominal gap below 2 noise units is "within measurement noise"
+# the scan a training fit starts from, in each parameter's unit box: a located effect at
+# eleven positions (the ends included) by LEVELS of its second parameter, any other at
+# SCAN of its first; least squares refines the best two points
+LEVELS = (0.1, 0.3, 0.5, 0.7, 0.9)
+SCAN = tuple(np.linspace(0.02, 0.98, 9))
 
 
 class DiagnosisError(ValueError):
@@ -738,9 +743,9 @@ def _train(problem, effect, seeds=(), start=None, scan=True):
     k = len(box)
     if effect.located:  # the ends too: a tip mass is the commonest of all
         xs = [*np.linspace(0.0, 1.0, 11), *(s / nominal.length for s in seeds)]
-        grid = [[x, v, *[0.15] * (k - 2)] for x in xs for v in (0.1, 0.3, 0.5, 0.7, 0.9)]
+        grid = [[x, v, *[0.15] * (k - 2)] for x in xs for v in LEVELS]
     else:
-        grid = [[v, *[0.5] * (k - 1)] for v in np.linspace(0.02, 0.98, 9)] if k else [[]]
+        grid = [[v, *[0.5] * (k - 1)] for v in SCAN] if k else [[]]
     points = [tuple(from_unit(box, u)) for u in grid] if scan or start is None else []
     if start is not None:
         points.insert(0, tuple(p.clip(v) for p, v in zip(box, start, strict=True)))

@@ -14,6 +14,7 @@ End conditions: ``clamped`` (w = theta = 0), ``pinned`` (w = 0), ``sliding`` (th
 
 from __future__ import annotations
 
+import functools
 import math
 import numbers
 from collections.abc import Sequence
@@ -218,7 +219,7 @@ class Beam:
         return not self.segments and all(
             a.position in (0.0, self.length) for a in self.attachments)
 
-    @property
+    @functools.cached_property  # a Beam is a value: counted once (an SVD per count)
     def rigid_modes(self):
         """How many rigid-body modes (w = a + b x at 0 Hz) the supports and springs leave:
         the dimension of the rigid motions {a + b x} that no support or spring resists.
@@ -464,12 +465,13 @@ def _elements(beam, nodes_bytes, theory, lumped):
         mf[inside] *= s.mass_factor
     # element matrices by (length, factors): a uniform mesh needs one or two
     keys = np.round(np.column_stack([lengths / beam.length, sf, mf]), 12)
-    unique, which = np.unique(keys, axis=0, return_inverse=True)
+    unique, first, which = np.unique(keys, axis=0, return_index=True, return_inverse=True)
     which = which.ravel()
     ke, me = np.empty((len(unique), 4, 4)), np.empty((len(unique), 4, 4))
-    for u, (h_rel, s_u, m_u) in enumerate(unique):
-        k, mm, kg = _element_matrices(h_rel * beam.length, beam.EI * s_u,
-                                      beam.mass_per_length * m_u, theory, beam, lumped)
+    for u, e in enumerate(first):  # each group's own first element, its exact values: a
+        # rounded length would make the matrices a staircase in a node's position
+        k, mm, kg = _element_matrices(lengths[e], beam.EI * sf[e],
+                                      beam.mass_per_length * mf[e], theory, beam, lumped)
         ke[u], me[u] = k + beam.axial_load * kg, mm
     dofs = 2 * np.arange(lengths.size)[:, None] + np.arange(4)  # (elements, 4)
     rows = np.repeat(dofs, 4, axis=1).ravel()

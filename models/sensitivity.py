@@ -100,14 +100,20 @@ def _derivatives(make_beam, values, bounds, logs, theory, n_elements, positions,
         if column[0] == "modal":
             dF[:, p], dS[:, :, p] = column[1], column[2]
             continue
-        fe2 = column[1]
-        dK, dM = (fe2.K - fe.K) / h, (fe2.M - fe.M) / h
+        fe2, back = column[1], column[2] if len(column) > 2 else None
+        if back is None:
+            dK, dM = (fe2.K - fe.K) / h, (fe2.M - fe.M) / h
+        else:  # nodes moved: K goes as a length^-3, central differences (h^2 error)
+            dK, dM = (fe2.K - back.K) / (2 * h), (fe2.M - back.M) / (2 * h)
         A, B = phi.T @ dK @ phi[:, sel], phi.T @ dM @ phi[:, sel]
         G = A - B * lam_s[None, :]
         dlam = G[sel, cols]
         C = G / denom
         C[sel, cols] = -0.5 * B[sel, cols]
         dU = T @ (phi @ C)
+        if back is not None:  # nodes that follow a segment's end: T moves too
+            dT = (fe2.interpolation(positions) - back.interpolation(positions)) / (2 * h)
+            dU = dU + dT @ phi[:, sel]
         dF[:, p] = dlam / (8 * math.pi**2 * np.maximum(md.frequencies_hz, 1e-300))
         dc = dU[peak_at, cols]
         dS[:, :, p] = dU / c - U * (dc / c**2)
@@ -115,18 +121,57 @@ def _derivatives(make_beam, values, bounds, logs, theory, n_elements, positions,
 
 
 def _column(make_beam, values, p, h, theory, n_elements, positions, fe, sel, md, cache):
-    """Parameter ``p`` moved by ``h``: ("matrices", the model on the same nodes), or --
-    when the move shifts the mesh (a segment's end must sit on a node) -- ("modal", dF,
-    dS) from the modal data's difference."""
+    """Parameter ``p`` moved by ``h``: ("matrices", the model on the same nodes), or -- a
+    segment's end moving -- ("matrices", the models at +h and -h on these nodes with the
+    nodes at its ends moved with them: the same DOFs), or -- when no node can follow (a
+    segment end appears, or leaves an end of the beam) -- ("modal", dF, dS) from the modal
+    data's difference."""
     moved = values.copy()
     moved[p] += h
     beam = make_beam(list(moved))
-    try:
-        return "matrices", assemble(beam, theory=theory, nodes=fe.nodes, cache=cache)
-    except ValueError as exc:
-        if "segments must start and end at nodes" not in str(exc):
-            raise
+    nodes = _following(fe.nodes, fe.beam, beam)
+    if nodes is fe.nodes:
+        return "matrices", assemble(beam, theory=theory, nodes=nodes, cache=cache)
+    if nodes is not None:
+        moved[p] -= 2 * h
+        before = make_beam(list(moved))
+        nodes_before = _following(fe.nodes, fe.beam, before)
+        if nodes_before is not None and nodes_before is not fe.nodes:
+            return ("matrices", assemble(beam, theory=theory, nodes=nodes, cache=cache),
+                    assemble(before, theory=theory, nodes=nodes_before, cache=cache))
     md2 = fe_modal_data(assemble(beam, n_elements, theory=theory, cache=cache), sel.size,
                         positions)
     s2 = md2.shapes * np.sign(np.sum(md2.shapes * md.shapes, axis=0))
     return "modal", (md2.frequencies_hz - md.frequencies_hz) / h, (s2 - md.shapes) / h
+
+
+def _ends(beam):
+    return sorted({x for sg in beam.segments for x in (sg.start, sg.end)})
+
+
+def _following(nodes, old, new):
+    """``nodes`` (those of ``old``) with each node at a segment end of ``old`` moved to the
+    end of ``new`` it became; ``nodes`` itself when no end moved, None when the nodes
+    cannot follow (the ends differ in number, an end of the beam would move, or the nodes
+    would no longer increase)."""
+    a, b = _ends(old), _ends(new)
+    if a == b:
+        return nodes
+    L = old.length
+    tol = 1e-9 * L
+    if len(a) != len(b):
+        return None
+    out = np.array(nodes, dtype=float)
+    for x, y in zip(a, b, strict=True):
+        if x == y:
+            continue
+        if min(x, y) <= tol or max(x, y) >= L - tol:
+            return None
+        i = int(np.argmin(abs(out - x)))
+        if abs(out[i] - x) > tol:
+            return None
+        out[i] = y
+    if np.any(np.diff(out) <= tol):
+        return None
+    out.flags.writeable = False
+    return out

@@ -238,14 +238,14 @@ def estimate_supported_mass(beam, measured, *, grid=37, n_elements=40):
     n_f = min(3, measured.n_modes)
     xs = np.linspace(0.05 * L, 0.95 * L, grid)
 
-    def trial(x):
+    def trial(x):  # on the unloaded beam's nodes (the mass inside an element): one mesh
         mass = 0.5 * base.mass * shift / np.sin(np.pi * x / L) ** 2
-        md = fe_modal_data(assemble(base.with_mass(x, mass), n_elements), n_f,
+        md = fe_modal_data(assemble(base.with_mass(x, mass), nodes=fe0.nodes), n_f,
                            measured.positions)
         got = (f_d / md.frequencies_hz[0]) ** 2 - 1
         if got > 0:  # one secant correction of the Rayleigh mass
             mass *= shift / got
-            md = fe_modal_data(assemble(base.with_mass(x, mass), n_elements), n_f,
+            md = fe_modal_data(assemble(base.with_mass(x, mass), nodes=fe0.nodes), n_f,
                                measured.positions)
         cost = np.sum((md.frequencies_hz[1:] / f_meas[1:n_f] - 1) ** 2)
         cost += np.sum((_features(md.positions, md.shapes[:, :want.size]) / L - want) ** 2)

@@ -533,9 +533,9 @@ def _modes_args(parser):
 
 
 def _bench_args(parser):
-    parser.add_argument("--only", nargs="+", default=None,
-                        choices=["frames", "models", "search", "paramid", "gap",
-                                 "distributed"],
+    from .perf.report import PARTS
+
+    parser.add_argument("--only", nargs="+", default=None, choices=list(PARTS),
                         help="run only these parts (default: all)")
     parser.add_argument("--workers", type=_count, default=2,
                         help="workers of the local Dask cluster of the distributed part "

@@ -14,7 +14,7 @@ import time
 
 __all__ = ["format_report", "run_report"]
 
-PARTS = ("frames", "models", "search", "paramid", "gap", "distributed")
+PARTS = ("frames", "models", "search", "paramid", "gap", "demo", "distributed")
 
 
 def _row(area, figure, value, unit, baseline_name, baseline, target=None, met=None):
@@ -89,6 +89,13 @@ def run_report(parts=PARTS, progress=None, workers=2):
                               r["solve_s"], f"<= {r['target_s']:g} s",
                               r["diagnosis_s"] <= r["target_s"]))
         scaling["gap"] = ga
+    if "demo" in parts:
+        from . import demo
+
+        de = timed("demo", demo.run)
+        table.append(_row("demo", f"tvsid demo, {de['epochs']} epochs (no plots)", de["demo_s"],
+                          "s", "the paper's J on the same epochs", de["paper_method_s"],
+                          f"<= {de['target_s']:g} s", de["met"]))
     if "distributed" in parts:
         from . import distributed
 
