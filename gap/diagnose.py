@@ -93,6 +93,7 @@ class Diagnosis:
     - ``noise``: the noise used (:meth:`search.noise.Noise.to_dict`); ``probabilities``
       by candidate label; ``equivalent``: the passing labels the data cannot tell from the
       answer; ``p_value``: the answer's; ``evidence_only``: nothing was held out;
+      ``testable``: whether that p-value is a test, ``untestable_reason`` why not;
     - ``verdict`` (the :class:`GapVerdict`), ``beam`` (the nominal grown by the effect,
       None when none explains), ``profile`` (x, residual-force profile, growth) and
       ``strain_energy`` (element mid-points, change) for plots.
@@ -117,6 +118,8 @@ class Diagnosis:
     at_bound: bool = False
     p_value: float | None = None
     evidence_only: bool = False
+    testable: bool = True
+    untestable_reason: str | None = None
     verdict: GapVerdict | None = field(default=None, repr=False)
     beam: Beam | None = None
     profile: tuple | None = None
@@ -133,7 +136,8 @@ class Diagnosis:
                 "probabilities": self.probabilities, "equivalent": self.equivalent,
                 "uncertainty": self.uncertainty, "location_interval": self.location_interval,
                 "at_bound": self.at_bound, "p_value": self.p_value,
-                "evidence_only": self.evidence_only}
+                "evidence_only": self.evidence_only, "testable": self.testable,
+                "untestable_reason": self.untestable_reason}
 
 
 def diagnose(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=None,
@@ -552,7 +556,9 @@ def report(problem, localization, fits, verdict):
                   strain_energy=localization.strain_energy, length=problem.nominal.length,
                   noise=j.noise.to_dict(), probabilities=j.probabilities,
                   evidence_only=not problem.held, verdict=verdict, ranking=ranking,
-                  equivalent=verdict.equivalent, p_value=j[verdict.chosen].p_value)
+                  equivalent=verdict.equivalent, p_value=j[verdict.chosen].p_value,
+                  testable=j[verdict.chosen].testable,
+                  untestable_reason=_untestable(problem, j, verdict.chosen))
     if verdict.chosen == "none":
         return Diagnosis(**common, effect="none", location=None, parameters={},
                          gap_after={"train": before[0], "heldout": before[1]},
@@ -719,6 +725,15 @@ def _passes(problem, j, fits, name):
     rss_t = float(r_t[train_rows] @ r_t[train_rows])
     F = max(float(r_a @ r_a) - rss_t, 0.0) / dof_h / max(rss_t / dof_t, 1e-300)
     return bool(_st.f.sf(F, dof_h, dof_t) >= alpha)
+
+
+def _untestable(problem, j, name):
+    """Why the p-value of candidate ``name`` is no test (one sentence), or None; what tests
+    it instead when something does."""
+    why = j[name].untestable
+    if why is not None and j.noise.estimated and problem.held and name != "none":
+        why += "; its held-out modes test it instead (Chow's predictive test)"
+    return why
 
 
 def _vocabulary(label):

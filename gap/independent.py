@@ -268,7 +268,9 @@ def run_case(case, executor=None):
             "differs": case.differs, "expected": case.expected, "predicted": d.effect,
             "equivalent": d.equivalent, "right": bool(right), "stated": case.stated,
             "probability": prob, "location_error": loc_err,
-            "shrink_heldout": d.shrink_heldout, "noise": d.noise}
+            "shrink_heldout": d.shrink_heldout, "noise": d.noise, "p_value": d.p_value,
+            "testable": d.testable, "untestable_reason": d.untestable_reason,
+            "chosen": d.verdict.chosen}
 
 
 def run_independent(n=44, seed=0, *, executor=None, progress=None):

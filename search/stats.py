@@ -436,8 +436,8 @@ class Judged:
     """One candidate judged in the completed noise: its fit, chi-square and degrees of
     freedom, p-value, ``bic`` (-2 ln evidence), posterior ``probability`` among the
     candidates judged with it, parameter standard errors (by name; None where the data do
-    not determine one), the parameters at a bound, and ``testable``: False when the noise
-    was read off this very fit (its chi-square then equals its dof by construction)."""
+    not determine one), the parameters at a bound, and ``untestable``: why its p-value is
+    no test (one sentence), or None when it is one."""
 
     name: str
     fitted: Fitted = field(repr=False)
@@ -448,7 +448,11 @@ class Judged:
     probability: float
     std: dict
     at_bound: tuple = ()
-    testable: bool = True
+    untestable: str | None = None
+
+    @property
+    def testable(self):
+        return self.untestable is None
 
     @property
     def values(self):
@@ -505,9 +509,20 @@ def judge(fitted, measured, noise, *, alpha=ALPHA):
     prob = probabilities(bic)
     records = {n: Judged(n, f, f.chi2(full, measured), f.dof, f.p_value(full, measured),
                          bic[n], prob[n], f.std(full, measured), f.at_bound,
-                         not (here and full.model == n))
+                         _untestable(f, here and full.model == n))
                for n, f in fitted.items()}
     return Judgement(full, alpha, records, here)
+
+
+def _untestable(f, own_noise):
+    """Why the fit ``f``'s p-value is no test, or None."""
+    if own_noise:
+        return ("the noise was estimated from this candidate's own residual, so its "
+                "chi-square equals its degrees of freedom by construction")
+    if f.dof <= 0:
+        return (f"no degree of freedom is left: {f.k} parameter(s) and {f.scales} shape "
+                f"scale(s) for {f.n} data")
+    return None
 
 
 @dataclass(frozen=True)

@@ -69,6 +69,8 @@ def summary(d):
     """What the diagnosis found, in one sentence that never contradicts itself."""
     few = " (fewer than three modes: nothing held out, the evidence alone decides)" \
         if d.evidence_only else ""
+    if not d.testable:  # the p-value printed is no test: say why
+        few += f" (p is no test: {d.untestable_reason})"
     if d.effect == "none":
         return (f"gap: none -- the nominal model fits the data within their noise "
                 f"(p = {d.p_value:.2g}){few}")

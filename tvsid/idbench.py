@@ -179,7 +179,9 @@ def run_study(n=200, seed=0, *, progress=None):
                      "probability": out.probabilities[out.model], "p_value": out.p_value,
                      "noise_estimate": None if case.stated else out.noise["freq"],
                      "added_mass": out.added_mass, "evaluations": out.evaluations,
-                     "fit_evaluations": out.fit_evaluations, "right": right, "why": why})
+                     "fit_evaluations": out.fit_evaluations, "right": right, "why": why,
+                     "noise_used": out.noise, "testable": out.testable,
+                     "untestable_reason": out.untestable_reason})
         if progress is not None:
             progress(rows[-1])
     return summarize(rows, n, seed)

@@ -52,11 +52,10 @@ def format_identification(out):
     if statistical:
         prob = out["probabilities"].get(out["model"], 0.0)
         lines.append(format_noise(out["noise"]))
-        own = (out["noise"]["source"] == "estimated"
-               and out["noise"].get("model") == out["model"])
         lines.append(f"fit:         chi2 = {out['chi2']:.4g} on {out['dof']} dof, "
                      f"p = {out['p_value']:.3g}"
-                     + (" (the noise was read off this fit: not a test)" if own else ""))
+                     + ("" if out.get("testable", True) else
+                        f" (not a test: {out['untestable_reason']})"))
         others = sorted(((p, n) for n, p in out["probabilities"].items()
                          if n != out["model"]), reverse=True)[:3]
         lines.append(f"probability: {prob:.3f} over the {len(out['probabilities'])} models "

@@ -238,10 +238,13 @@ class ModelIdentification:
     judgement: object = field(default=None, repr=False, compare=False)
     # the noise was read off this judgement's own fits (so the answer's fit is no test)
     untested: bool = field(default=False, repr=False, compare=False)
+    testable: bool | None = None  # whether p_value is a test (None: the paper's J)
+    untestable_reason: str | None = None  # why not, in one sentence
 
     KEYS = ("model", "boundary", "added_mass", "J", "evaluations", "exact", "path",
             "strategy", "threshold", "searched", "equivalent", "noise", "chi2", "dof",
-            "p_value", "probabilities", "fit_evaluations", "objective", "alpha")
+            "p_value", "probabilities", "fit_evaluations", "objective", "alpha", "testable",
+            "untestable_reason")
 
     def to_dict(self):
         return {k: getattr(self, k) for k in self.KEYS}
@@ -382,7 +385,8 @@ class Evidence:
             chi2=rec.chi2, dof=rec.dof, p_value=rec.p_value, probabilities=j.probabilities,
             fit_evaluations=sum(r.fitted.evaluations for r in j),
             objective=self.kind, alpha=j.alpha, result=search, kb=kb, judgement=j,
-            untested=j.estimated_here and self.carried is None)
+            untested=j.estimated_here and self.carried is None, testable=rec.testable,
+            untestable_reason=rec.untestable)
 
 
 class PaperJ:

@@ -163,6 +163,9 @@ class Identification(ModelIdentification):
         outside = gap is not None and gap.effect != "none"
         if outside:
             fields["exact"] = False
+        if gap is not None and fields["untestable_reason"]:
+            fields["untestable_reason"] += ("; the gap diagnosis judges the model against a "
+                                            "noise estimated afresh (see gap)")
         return cls(**fields, gap=gap, apriori_beam=apriori_beam, estimate=estimate,
                    outside_space=outside)
 

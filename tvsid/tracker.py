@@ -42,7 +42,7 @@ from .pipeline import identify, parameter_only
 # what an epoch's record holds of its model identification (with "searched")
 RECORD_KEYS = ("model", "boundary", "added_mass", "J", "evaluations", "exact", "path",
                "equivalent", "searched", "noise", "chi2", "dof", "p_value", "probabilities",
-               "fit_evaluations")
+               "fit_evaluations", "testable", "untestable_reason")
 
 __all__ = ["Journal", "Tracker", "file_identity", "read_journal", "track_files"]
 

@@ -170,4 +170,7 @@ def test_independent_cases_at_unstated_noise(index):
     row = run_case(case)
     assert not case.stated and case.family in ("taper", "axial", "control")
     print(case.label, "->", row["predicted"], row["equivalent"], row["noise"])
+    # a p-value from a noise read off the answer's own fit is never called a test
+    own = row["noise"].get("model") == row["chosen"]
+    assert row["testable"] is not own and (row["untestable_reason"] is None) is not own
     assert row["right"], (case.label, row["predicted"], row["equivalent"])

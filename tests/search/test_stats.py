@@ -138,6 +138,12 @@ def test_the_identification_study_subset_is_right_and_calibrated(capsys):
     assert result["right"] >= 0.9
     assert result["confident"] >= 10 and result["confident_right"] >= 0.9
     json.dumps({k: v for k, v in result.items() if k != "rows"})  # JSON-clean
+    # no p-value from a noise read off the same fit is reported as a test
+    own = [r for r in result["rows"] if r["noise_used"]["source"] == "estimated"
+           and r["noise_used"]["model"] == r["model"]]
+    assert own and all(r["testable"] is False and "own residual" in r["untestable_reason"]
+                       for r in own)
+    assert all(r["testable"] for r in result["rows"] if r["stated"])
 
 
 def test_the_study_cases_are_off_the_prototypes():

@@ -48,7 +48,8 @@ def test_gap_json_has_exactly_the_keys(files, tmp_path):
     assert set(out) == {"nominal", "modes_used", "gap_before", "where", "effect", "location",
                         "parameters", "gap_after", "shrink_heldout", "ranking", "noise",
                         "probabilities", "equivalent", "uncertainty", "location_interval",
-                        "at_bound", "p_value", "evidence_only"}
+                        "at_bound", "p_value", "evidence_only", "testable",
+                        "untestable_reason"}
     assert out["noise"]["sources"] == {"freq": "estimated", "shape": "stated"}
     assert abs(sum(out["probabilities"].values()) - 1) < 1e-9 and out["at_bound"] is False
     assert out["effect"] == "added_mass" and out["location"] == pytest.approx(0.8, abs=0.12)
