@@ -11,6 +11,7 @@ import numpy as np
 from frames import KnowledgeBase, KnowledgeBaseError, SlotMissing, Trial
 from models.modal import ModalData, ModalDataError, mismatch_message, scale_mismatch
 from models.space import beam_space
+from search.evidence import within_odds
 from search.net import discrimination_net
 from search.objectives import KINDS, _response, modal_objective
 from search.statobjective import StatisticalObjective, heuristic_estimate
@@ -365,6 +366,29 @@ class Evidence:
             return None
         return (model.noise["freq"] or noise_freq, model.noise["shape"] or noise_shape)
 
+    def at_noise(self, model, noise, measured):
+        """``model`` (a ModelIdentification of this objective) judged again at ``noise``,
+        the final one (the gap diagnosis's, estimated afresh from its candidates): its
+        chi-square, p-value, probabilities and equivalents there; the answer stays the
+        search's.  A noise read off the answer's own residual (the diagnosis's ``none`` is
+        the identified model as it is) leaves its fit no test, and says so."""
+        j = judge([r.fitted for r in model.judgement], measured, noise, alpha=self.alpha)
+        name = model.model
+        rec = j[name]
+        why = rec.untestable
+        if noise.model == "none":
+            why = ("the noise was estimated from this model's own residual (in the gap "
+                   "diagnosis), so its chi-square equals its degrees of freedom by "
+                   "construction")
+        passing = {n: r.bic for n, r in j.records.items() if r.passes(j.alpha)}
+        equivalent = ([] if name not in passing else
+                      sorted(n for n in within_odds(passing, name) if n != name))
+        return replace(model, J=rec.chi2, chi2=rec.chi2, dof=rec.dof, p_value=rec.p_value,
+                       exact=rec.passes(j.alpha), equivalent=equivalent,
+                       probabilities=j.probabilities, noise=j.noise.to_dict(),
+                       threshold=j.critical(name), judgement=j, testable=why is None,
+                       untestable_reason=why)
+
     def result(self, verdict, kb, measured, *, strategy, search=None, evaluations, path,
                searched=True):
         """A :class:`ModelIdentification` of a :class:`search.stats.Verdict`."""
@@ -436,6 +460,10 @@ class PaperJ:
     def gap_noise(self, model, noise_freq, noise_shape):
         """J knows no noise: the stated levels (else the gap's defaults)."""
         return (noise_freq, noise_shape)
+
+    def at_noise(self, model, noise, measured):
+        """J knows no noise: the identification as it is."""
+        return model
 
 
 def objective_for(kind="chi2", *, threshold=DEFAULT_THRESHOLD, alpha=ALPHA, noise_freq=None,

@@ -163,9 +163,6 @@ class Identification(ModelIdentification):
         outside = gap is not None and gap.effect != "none"
         if outside:
             fields["exact"] = False
-        if gap is not None and fields["untestable_reason"]:
-            fields["untestable_reason"] += ("; the gap diagnosis judges the model against a "
-                                            "noise estimated afresh (see gap)")
         return cls(**fields, gap=gap, apriori_beam=apriori_beam, estimate=estimate,
                    outside_space=outside)
 
@@ -266,6 +263,8 @@ def identify(measured, space="beam", *, strategy="best-first", threshold=DEFAULT
         noise_freq, noise_shape = levels or (None, None)
         gap = diagnose(beam, measured, noise_freq=noise_freq, noise_shape=noise_shape,
                        alpha=alpha, executor=executor)
+        if levels is None:  # one verdict: the model judged at the diagnosis's final noise
+            model = objective.at_noise(model, gap.verdict.judgement.noise, measured)
         if gap.beam is not None:
             beam = gap.beam
     estimate = parameter_only(measured, beam, truth=truth, identifier=identifier)

@@ -129,3 +129,33 @@ def test_identify_at_unstated_noise_closes_the_loop():
     k = root_gap.parameters["stiffness (N/m or N m/rad)"]
     assert k == pytest.approx(7.3 * nominal.EI / nominal.length, rel=0.15)
     assert out["tip"].model == "cantilever_tip_mass" and out["tip"].gap.effect == "none"
+
+
+def test_one_verdict_at_the_final_noise():
+    """A cantilever whose tip rests on a soft spring (20 EI/L^3, off the prototype's), 3
+    modes at the paper's sensors, 3% frequency and 5% shape noise, nothing stated: the
+    answer's own residual once gave a 16.6% noise at which 'cantilever' passed, exact,
+    beside a gap block naming the spring.  Now the top level is judged at the diagnosis's
+    noise: not exact, outside the space, its p-value a test there (or said not to be)."""
+    from dataclasses import replace
+
+    from models.beam import Beam
+    from models.space import PAPER_BEAM
+
+    nominal = Beam(**PAPER_BEAM)
+    x = np.asarray(SENSOR_FRACTIONS) * nominal.length
+    truth = replace(nominal, youngs_modulus=1.02 * nominal.youngs_modulus).with_spring(
+        nominal.length, translational=20 * nominal.EI / nominal.length**3)
+    exact = transfer_modal_data(truth, 3, x)
+    rng = np.random.default_rng(8)
+    md = type(exact)(exact.frequencies_hz * (1 + 0.03 * rng.standard_normal(3)),
+                     exact.shapes + 0.05 * rng.standard_normal(exact.shapes.shape),
+                     exact.positions, source="soft tip spring")
+    out = identify(md)
+    d = out.to_dict()
+    assert out.gap is not None and out.gap.effect == "support_flexibility"
+    assert d["outside_space"] and not d["exact"]
+    assert d["noise"] == out.gap.to_dict()["noise"]  # the one final noise
+    assert d["testable"] or d["untestable_reason"]
+    if d["testable"]:
+        assert d["p_value"] < d["alpha"]
