@@ -311,8 +311,8 @@ class Evidence:
         (an instrument's noise: a model judged with a noise read off its own residual
         would always pass, and a change would go unnoticed)."""
         j = identification.judgement
-        if self.carried is None and j is not None and j.estimated_here:
-            self.carried = j.noise
+        if self.carried is None and j is not None and j.noise.estimated:
+            self.carried = j.noise  # the final one (the gap diagnosis's, when it ran)
 
     def identify(self, measured, kb, net, strategy, *, previous=None, executor=None):
         """The search by evidence, then the judgement of every model it evaluated."""
