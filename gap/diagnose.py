@@ -94,6 +94,8 @@ class Diagnosis:
       by candidate label; ``equivalent``: the passing labels the data cannot tell from the
       answer; ``p_value``: the answer's; ``evidence_only``: nothing was held out;
       ``testable``: whether that p-value is a test, ``untestable_reason`` why not;
+      ``location_likelihood``: with fewer than three modes or frequencies alone, per
+      located candidate, ``[[x (m), relative likelihood], ...]`` along the beam;
     - ``verdict`` (the :class:`GapVerdict`), ``beam`` (the nominal grown by the effect,
       None when none explains), ``profile`` (x, residual-force profile, growth) and
       ``strain_energy`` (element mid-points, change) for plots.
@@ -120,6 +122,7 @@ class Diagnosis:
     evidence_only: bool = False
     testable: bool = True
     untestable_reason: str | None = None
+    location_likelihood: dict = field(default_factory=dict)
     verdict: GapVerdict | None = field(default=None, repr=False)
     beam: Beam | None = None
     profile: tuple | None = None
@@ -137,7 +140,8 @@ class Diagnosis:
                 "uncertainty": self.uncertainty, "location_interval": self.location_interval,
                 "at_bound": self.at_bound, "p_value": self.p_value,
                 "evidence_only": self.evidence_only, "testable": self.testable,
-                "untestable_reason": self.untestable_reason}
+                "untestable_reason": self.untestable_reason,
+                "location_likelihood": self.location_likelihood}
 
 
 def diagnose(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=None,
@@ -558,7 +562,8 @@ def report(problem, localization, fits, verdict):
                   evidence_only=not problem.held, verdict=verdict, ranking=ranking,
                   equivalent=verdict.equivalent, p_value=j[verdict.chosen].p_value,
                   testable=j[verdict.chosen].testable,
-                  untestable_reason=_untestable(problem, j, verdict.chosen))
+                  untestable_reason=_untestable(problem, j, verdict.chosen),
+                  location_likelihood=_location_likelihood(problem, j, fits))
     if verdict.chosen == "none":
         return Diagnosis(**common, effect="none", location=None, parameters={},
                          gap_after={"train": before[0], "heldout": before[1]},
@@ -589,6 +594,42 @@ def report(problem, localization, fits, verdict):
 
 
 # -- the steps' parts, in the order the steps above use them -------------------------------
+
+LIKELIHOOD_POINTS = 41  # positions along the beam of a location likelihood, ends included
+
+
+def _location_likelihood(problem, j, fits):
+    """Where a located effect could be when the data are few (fewer than three modes, or
+    frequencies alone): per located single, its profile likelihood along the beam,
+    ``exp(-(chi2(x) - min chi2) / 2)`` in the judgement's noise, its second parameter
+    refitted at each position and any further ones held at its fit's values (two
+    frequency shifts place a crack on a contour, Cawley & Adams 1979, J. Strain Anal.
+    14(2); with one parameter fitted per position they can).  Empty otherwise."""
+    if problem.held and problem.measured.shapes is not None:
+        return {}
+    nominal, out = problem.nominal, {}
+    xs = np.linspace(0.0, nominal.length, LIKELIHOOD_POINTS)
+    for name, t in fits.trained.items():
+        e = t.effects[0]
+        if len(t.effects) > 1 or not e.located or len(e.parameters) < 2:
+            continue
+        box = e.parameters_on(nominal)
+        rest = list(t.values[2:])
+
+        def make(values, x=0.0, e=e, rest=rest):
+            return e.apply(nominal, [x, values[0], *rest])
+
+        chi2 = []
+        for x in xs:
+            c = problem.candidate(name, lambda v, x=x: make(v, x), box[1:2], e.theory)
+            f = fit_candidate(c, problem.measured, j.noise, seeds=[(t.values[1],)],
+                              grid=True, starts=1, jacobian=False)
+            chi2.append(f.chi2(j.noise, problem.measured))
+        low = min(chi2)
+        out[name] = [[float(x), float(math.exp(-0.5 * (c - low)))] for x, c in zip(
+            xs, chi2, strict=True)]
+    return out
+
 
 def _split(measured, holdout):
     """The (train, held-out) mode indices: the highest third held out by default; with

@@ -122,5 +122,6 @@ def test_report_gives_the_effect_where_it_acts_and_how_far_the_gap_shrinks(steps
     assert d.parameters["mass (kg)"] == pytest.approx(0.23 * BEAM.mass, rel=0.15)
     assert d.shrink_heldout > 0.6 and d.beam is not None
     assert d.ranking[0]["probability"] >= d.ranking[-1]["probability"]
+    assert d.location_likelihood == {}  # six modes with shapes: the fit places it
     lo, hi = d.location_interval
     assert lo < 0.97 < hi or hi == pytest.approx(1.0)
