@@ -87,7 +87,8 @@ def summary(d):
 
 
 def plot_diagnosis(d, folder):
-    """Per-mode error before/after, the localization along the beam, the ranking."""
+    """Per-mode error before/after, the localization along the beam (with few modes, the
+    located candidates' location likelihoods), the ranking."""
     from .figures import new_figure, save_figure
 
     folder = Path(folder)
@@ -115,18 +116,30 @@ def plot_diagnosis(d, folder):
                         color="orange", alpha=0.3, label="residual-force estimate")
     if d.location is not None:
         axes[1].axvline(d.location, color="crimson", label=f"{d.effect} (fitted)")
+    if d.location_likelihood:  # few modes: where each located candidate could be
+        twin = axes[1].twinx()
+        for name, points in d.location_likelihood.items():
+            xl, rel = np.asarray(points).T
+            twin.plot(xl, rel, "--", lw=1, label=f"{name}: location likelihood")
+        twin.set_ylim(0, 1.05)
+        twin.set_ylabel("relative likelihood")
+        twin.legend(fontsize=7, loc="lower right")
     axes[1].set_xlim(0, d.length)
     axes[1].set_xlabel("x (m)")
     axes[1].set_yticks([])
     axes[1].legend(fontsize=7)
     axes[1].set_title("where")
     names = [r["effect"] for r in d.ranking][::-1]
-    axes[2].barh(names, [r["heldout_after"] for r in d.ranking][::-1])
-    axes[2].axvline(d.gap_before["heldout"], color="0.4", ls="--", label="nominal")
-    axes[2].set_xscale("log")
-    axes[2].set_xlabel("held-out gap after (noise units)")
+    if d.evidence_only:  # nothing held out: the evidence decides, so its probabilities
+        axes[2].barh(names, [r["probability"] for r in d.ranking][::-1])
+        axes[2].set_xlabel("probability (nothing held out)")
+    else:
+        axes[2].barh(names, [r["heldout_after"] for r in d.ranking][::-1])
+        axes[2].axvline(d.gap_before["heldout"], color="0.4", ls="--", label="nominal")
+        axes[2].set_xscale("log")
+        axes[2].set_xlabel("held-out gap after (noise units)")
+        axes[2].legend(fontsize=7)
     axes[2].tick_params(axis="y", labelsize=7)
-    axes[2].legend(fontsize=7)
     fig.tight_layout()
     path = folder / "gap.png"
     save_figure(fig, path, dpi=120)

@@ -90,3 +90,16 @@ def test_gap_bench_small(tmp_path):
     out = json.loads(r.stdout)
     assert out["cases"] == 3 and "confusion" in out and len(out["records"]) == 3
 
+
+
+def test_two_modes_plot_and_give_a_location_likelihood(files, tmp_path):
+    """With nothing held out the ranking panel shows the probabilities (it drew the
+    held-out gaps, all None, and the command died in a traceback), and the located
+    candidates' location likelihoods are drawn beside the localization."""
+    r = run("gap", "--beam", files / "beam.toml", "--measured", files / "two.json",
+            "--noise-freq", "0.005", "--noise-shape", "0.03", "--json", "--plot", tmp_path)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["evidence_only"] and "added_mass" in out["location_likelihood"]
+    assert (tmp_path / "gap.png").exists()
+    assert "Warning" not in r.stderr and "Traceback" not in r.stderr
