@@ -24,6 +24,7 @@ from gap.diagnose import (
     candidates,
     judge,
     localize,
+    needs_pairs,
     prepare,
     report,
     select,
@@ -107,9 +108,7 @@ def fit_scan(problem, effects, localization):
     singles = sorted((replace(t, heldout=problem.gap_of(t.beam, t.theory, problem.held))
                       for t in (fit_effect(problem, e) for e in effects)), key=Trained.rank)
     fits = _judged_fits(problem, singles, localization.seeds, with_nominal=True)
-    passing = judge(problem, fits).passing
-    if not (problem.pairs and "none" not in passing and (
-            problem.noise.estimated or not [m for m in passing if m != "none"])):
+    if not needs_pairs(problem, judge(problem, fits).passing):
         return fits
     more = _judged_fits(problem, _train_pairs(problem, singles, effects,
                                               localization.seeds), ())

@@ -55,7 +55,7 @@ from .localize import gap_terms, pure_shape_error, residual_forces, strain_energ
 
 __all__ = ["NONE_LEVEL", "Diagnosis", "DiagnosisError", "Fits", "GapJudgement", "GapVerdict",
            "Localization", "Problem", "Trained", "candidates", "check_nominal", "diagnose",
-           "fit", "judge", "localize", "prepare", "report", "select"]
+           "fit", "judge", "localize", "needs_pairs", "prepare", "report", "select"]
 
 log = logging.getLogger(__name__)
 
@@ -466,15 +466,21 @@ def fit(problem, effects, localization, *, executor=None, earlier=None):
         paired = [_joint(problem, t, ()) for t in earlier_pairs]
     else:
         paired = []
-        passing = judge(problem, fits).passing
-        if problem.pairs and "none" not in passing and (
-                problem.noise.estimated or not [m for m in passing if m != "none"]):
+        if needs_pairs(problem, judge(problem, fits).passing):
             paired = _train_pairs(problem, singles, effects, localization.seeds)
     if not paired:
         return fits
     more = _judged_fits(problem, paired, ())
     return Fits({**fits.trained, **more.trained}, {**fits.at_train, **more.at_train},
                 {**fits.full, **more.full})
+
+
+def needs_pairs(problem, passing):
+    """Whether pairs are fitted, given the names that pass among the singles: when the
+    nominal fails and no single passes -- or, the noise estimated, whenever the nominal
+    fails (a noise read off the best single would absorb a second effect)."""
+    return problem.pairs and "none" not in passing and (
+        problem.noise.estimated or not [m for m in passing if m != "none"])
 
 
 @dataclass(frozen=True)

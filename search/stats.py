@@ -247,11 +247,17 @@ class Fitted:
 
     def rows(self, modes):
         """The residual rows (frequencies, then shapes by sensor and mode) of ``modes``."""
-        rows = np.zeros(self.e_f.size, bool)
-        rows[list(modes)] = True
-        if self.e_s is None:
-            return rows
-        return np.concatenate([rows, np.broadcast_to(rows, self.e_s.shape).ravel()])
+        return _rows(self.e_f.size, None if self.e_s is None else self.e_s.shape, modes)
+
+
+def _rows(n_modes, shapes, modes):
+    """A mask over the residual vector (``n_modes`` frequencies, then the ``shapes``
+    (sensors, modes) entries, or none) selecting the rows of ``modes``."""
+    rows = np.zeros(n_modes, bool)
+    rows[list(modes)] = True
+    if shapes is None:
+        return rows
+    return np.concatenate([rows, np.broadcast_to(rows, shapes).ravel()])
 
 
 class _Residuals:
@@ -269,9 +275,8 @@ class _Residuals:
         self.w = w
         self.keep = None
         if modes is not None:
-            probe = Fitted("", {}, np.zeros(measured.n_modes), None if ss is None else
-                           np.zeros(measured.shapes.shape), np.zeros((0, 0)))
-            self.keep = probe.rows(modes)
+            self.keep = _rows(measured.n_modes, None if ss is None else measured.shapes.shape,
+                              modes)
         self._at_u = {}
         self._sens = {}  # values -> (model, derivatives thunk), or the derivatives, or None
 

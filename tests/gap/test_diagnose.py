@@ -104,7 +104,8 @@ def test_a_mass_with_rotary_inertia_starts_from_the_point_masss_fit_and_fits_no_
     from gap import EFFECTS
     from gap.diagnose import candidates, fit, localize, prepare
 
-    truth = BEAM.with_mass(0.83, 0.7, rotary_inertia=0.7 * 0.04**2)
+    truth = Beam(length=1.0, width=0.04, height=0.04, youngs_modulus=1.003 * 70e9,
+                 density=2700.0).with_mass(0.83, 0.7, rotary_inertia=0.7 * 0.04**2)
     problem = prepare(BEAM, measured(truth), noise_freq=0.005, noise_shape=0.03,
                       pairs=False, library=[e for e in EFFECTS
                                             if e.name in ("added_mass", "rotary_mass")])

@@ -1,7 +1,10 @@
 """Each step of the gap diagnosis on its own (gap/diagnose.py reads them top-down).
 
-The measurement: a cantilever with a tip mass of 0.23 beam masses at 0.97 L, off the
-nominal's prototype, by exact transfer matrices at 11 sensors with 0.5% / 3% noise."""
+The measurement: a cantilever with a tip mass of 0.23 beam masses at 0.97 L, its modulus
+and density off the nominal's (+0.3%, -0.2%: within the noise), by exact transfer matrices
+at 11 sensors with 0.5% / 3% noise."""
+
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -27,7 +30,8 @@ from search.stats import judge as judge_fits
 
 BEAM = Beam(length=1.0, width=0.04, height=0.04, youngs_modulus=70e9, density=2700.0)
 X = np.linspace(0.0, 1.0, 11)
-TRUTH = BEAM.with_mass(0.97, 0.23 * BEAM.mass)
+TRUTH = replace(BEAM, youngs_modulus=1.003 * BEAM.youngs_modulus,
+               density=0.998 * BEAM.density).with_mass(0.97, 0.23 * BEAM.mass)
 MEASURED = corrupt(transfer_modal_data(TRUTH, 6, X), 0.5, shape_percent=3, seed=4)
 LIBRARY = tuple(e for e in EFFECTS if e.name in ("added_mass", "support_flexibility",
                                                  "stiffness_scale", "rotational_restraint",

@@ -179,13 +179,15 @@ def test_independent_cases_at_unstated_noise(index):
 @pytest.mark.parametrize(("x", "seed"), [(0.5, 21), (0.15, 22), (0.67, 23)])
 def test_two_modes_of_a_cracked_cantilever_give_where_the_crack_could_be(x, seed):
     """Two modes with shapes, nothing stated, a crack (EI x 0.3 over 0.02 L) by transfer
-    matrices: the data cannot name it (the noise estimated off two modes absorbs it), but
-    the location likelihood of local_stiffness_loss peaks within 0.05 L of the crack.
+    matrices, the modulus 0.2% off the nominal's: the data cannot name it (the noise
+    estimated off two modes absorbs it), but the location likelihood of local_stiffness_loss
+    peaks within 0.05 L of the crack.
     (Positions and seeds drawn before the method was looked at on them; on the five it was
     chosen on, four peaks were within 0.05 L and the fifth 0.10 L off.)"""
     beam = Beam(length=1.0, width=0.04, height=0.04, youngs_modulus=70e9, density=2700.0)
     sensors = np.linspace(0.0, 1.0, 11)
-    truth = beam.with_segment(x - 0.01, x + 0.01, stiffness_factor=0.3)
+    truth = Beam(length=1.0, width=0.04, height=0.04, youngs_modulus=1.002 * 70e9,
+                 density=2700.0).with_segment(x - 0.01, x + 0.01, stiffness_factor=0.3)
     md = corrupt(transfer_modal_data(truth, 2, sensors), 0.3, shape_percent=2, seed=seed,
                  distribution="normal")
     d = diagnose(beam, md)

@@ -27,7 +27,7 @@ right = "free"
 def files(tmp_path_factory):
     d = tmp_path_factory.mktemp("gap")
     (d / "beam.toml").write_text(SPEC)
-    truth = Beam(1.2, 0.019, 0.0048, 69e9, 2710).with_mass(0.8, 0.06)
+    truth = Beam(1.2, 0.019, 0.0048, 69.2e9, 2705).with_mass(0.8, 0.06)  # off the spec
     md = corrupt(transfer_modal_data(truth, 6, np.linspace(0, 1.2, 11)), 0.5, shape_percent=3,
                  seed=4)
     write_modal(md, d / "measured.uff")

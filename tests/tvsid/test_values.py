@@ -5,6 +5,7 @@ Scoring a model at trial parameters creates nothing in the user's knowledge base
 keyed by everything it depends on, so a changed beam, mesh or layout is computed afresh."""
 
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -55,7 +56,9 @@ def test_identify_track_and_a_threaded_diagnosis_leave_the_space_as_it_was(count
     kb = beam_space()
     kb["cantilever"].get("response")  # memos in place, as a user's space would have them
     before = _snapshot(kb)
-    proto = kb["cantilever"].get("beam")
+    # truths off the prototype's values (modulus +0.8%), by transfer matrices
+    proto = replace(kb["cantilever"].get("beam"),
+                    youngs_modulus=1.008 * kb["structure"].get("youngs_modulus"))
     # a tip mass off the prototype's, and a root spring the space lacks (the diagnosis
     # runs, threaded)
     mass = _measurement(proto.with_mass(proto.length, 0.083), 1)

@@ -63,8 +63,7 @@ def run(modes=(4, 6, 8), repeat=2):
 
             def cold(fn=diagnose, options=options, nominal=nominal, md=md):
                 SHARED.clear()
-                return fn(nominal, md, cache=ModelCache(), **options) if fn is diagnose \
-                    else fn(nominal, md, **options)
+                return fn(nominal, md, cache=ModelCache(), **options)
 
             def solve(nominal=nominal, n=n, x=x):
                 return fe_modal_data(assemble(nominal, 30, cache=ModelCache()), n + 2, x)
