@@ -39,6 +39,19 @@ def _measured(beam, seed=1):
     return corrupt(transfer_modal_data(beam, 5, x), 2, seed=seed)
 
 
+def _same(a, b, rel=1e-9):
+    """JSON values equal, floats to ``rel``: Dask's worker processes run their BLAS
+    single-threaded (its nanny sets OMP_NUM_THREADS=1), whose sums round differently in
+    the last digits, which a least-squares fit carries to about 1e-11."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_same(a[k], b[k], rel) for k in a)
+    if isinstance(a, list) and isinstance(b, list):
+        return len(a) == len(b) and all(_same(x, y, rel) for x, y in zip(a, b, strict=True))
+    if isinstance(a, float) and isinstance(b, float):
+        return a == pytest.approx(b, rel=rel, abs=1e-300)
+    return a == b
+
+
 def _space():
     kb = KnowledgeBase()
     kb.create("root", slots={"k": 100.0}).define(
@@ -84,7 +97,7 @@ def test_identify_on_a_scheduler_address(client, tmp_path, capsys):
     assert main(args) == 0
     serial = json.loads(capsys.readouterr().out)
     assert main(args + ["--scheduler", client.scheduler.address]) == 0
-    assert json.loads(capsys.readouterr().out) == serial
+    assert _same(json.loads(capsys.readouterr().out), serial)
     assert main(args + ["--scheduler", client.scheduler.address, "--workers", "2"]) == 2
     assert "not both" in capsys.readouterr().err
 
