@@ -3,7 +3,17 @@
 Per mode, the standard deviation of the frequency relative to it, and of each mode-shape
 entry relative to the mode's largest measured magnitude (the paper's noise model,
 ``models.modal.corrupt``).  From the file (``frequency_std`` in Hz, ``shape_std``),
-stated, or estimated; :class:`Noise` says which.
+stated, or estimated under a prior on instrument precision (``"prior"``);
+:class:`Noise` says which, per level.
+
+The prior (:class:`NoisePrior`): a relative frequency noise log-uniform on [1e-4, 0.1]
+and a shape noise on [1e-3, 0.3] unless the user states other bounds.  A level estimated
+from the data is its posterior median given the best-fitting candidate's residual (its
+90% interval reported beside it), so no candidate can buy its fit by a noise larger than
+an instrument gives.  The candidates' evidence is then Schwarz's criterion at that
+level (the profile over the level, not its integral over the prior: integrated per
+candidate, with either of the usual parameter priors, it broke equivalences that few
+data cannot resolve -- one frequency, a tip mass and a root spring of one spectrum).
 
 An estimated noise is a *single* relative level for frequencies and shapes when neither is
 known (the paper's noise model corrupts both at one percentage), unless the best fit's
@@ -24,12 +34,14 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
+from scipy import special as _sp
 from scipy import stats as _st
 
 from .evidence import simplest
 
-__all__ = ["MODEL_PRECISION", "Noise", "StatsError", "estimate_noise", "lack_of_fit",
-           "noise_of"]
+__all__ = ["DEFAULT_PRIOR", "MODEL_PRECISION", "Noise", "NoisePrior", "StatsError",
+           "estimate_noise", "lack_of_fit", "noise_of", "posterior_level",
+           "replicate_noise"]
 
 # the models' own numerical error in a frequency, relative, added in quadrature to every
 # frequency's noise: the 30- and 40-element FE models of the gap library and the spaces
@@ -44,12 +56,71 @@ class StatsError(ValueError):
 
 
 @dataclass(frozen=True)
+class NoisePrior:
+    """Log-uniform priors on the relative noise levels an instrument gives: ``freq``
+    (low, high) of a frequency's standard deviation relative to it, ``shape`` of a shape
+    entry's relative to the mode's largest.  The defaults span what modal tests report,
+    from a stabilization chart's 0.01% to a hammer test's 10% in frequency (Ewins, Modal
+    Testing, 2nd ed., ch. 4) and from 0.1% to 30% in shape."""
+
+    freq: tuple = (1e-4, 0.1)
+    shape: tuple = (1e-3, 0.3)
+
+    def __post_init__(self):
+        for name in ("freq", "shape"):
+            lo, hi = getattr(self, name)
+            if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
+                raise ValueError(f"noise prior {name} bounds must satisfy 0 < low < high "
+                                 f"(relative standard deviations), got ({lo!r}, {hi!r})")
+            object.__setattr__(self, name, (float(lo), float(hi)))
+
+    @property
+    def pooled(self):
+        """The bounds of one level for both frequencies and shapes: within both priors."""
+        lo, hi = max(self.freq[0], self.shape[0]), min(self.freq[1], self.shape[1])
+        return (lo, hi) if lo < hi else (min(self.freq[0], self.shape[0]), hi)
+
+    def bounds(self, level):
+        """(low, high) of ``level``: "freq", "shape" or "pooled"."""
+        return self.pooled if level == "pooled" else getattr(self, level)
+
+    def to_dict(self):
+        return {"freq": list(self.freq), "shape": list(self.shape)}
+
+
+DEFAULT_PRIOR = NoisePrior()
+
+
+def posterior_level(rss, dof, low, high):
+    """The posterior (median, 5%, 95%) of a noise level ``s`` log-uniform on [low, high]
+    given a residual sum of squares ``rss`` on ``dof`` degrees of freedom (the density
+    ``s^(-dof-1) exp(-rss / 2 s^2)``: ``u = rss / 2 s^2`` is a gamma variate of shape
+    dof/2 truncated to the prior's range)."""
+    if dof <= 0:
+        raise StatsError(f"a noise level needs a degree of freedom, got {dof}")
+    if rss <= 0.0:  # a perfect fit: the posterior piles at the lower bound
+        return low, low, low
+    a = 0.5 * dof
+    u_lo, u_hi = rss / (2 * high**2), rss / (2 * low**2)
+    p_lo, p_hi = _sp.gammainc(a, u_lo), _sp.gammainc(a, u_hi)
+
+    def at(q):  # the level at the posterior's q quantile (s falls as u rises)
+        if p_hi - p_lo <= 1e-300:  # the whole posterior at the nearer bound
+            return high if u_lo > a else low
+        u = _sp.gammaincinv(a, p_lo + (1 - q) * (p_hi - p_lo))
+        return float(np.clip(math.sqrt(rss / (2 * max(u, 1e-300))), low, high))
+
+    return at(0.5), at(0.05), at(0.95)
+
+
+@dataclass(frozen=True)
 class Noise:
     """The measurement's noise: ``freq`` and ``shape`` relative standard deviations (None
     when unknown), per mode ``freq_hz`` / ``shape_per_mode`` when a file gave them, the
-    ``source`` ("file", "stated", "estimated"; the shapes' own in ``shape_source`` when it
-    differs, the whole then "mixed"), and for an estimate its degrees of freedom and the
-    candidate it was read from."""
+    ``source`` ("file", "stated", "prior": estimated under the instrument ``prior``; the
+    shapes' own in ``shape_source`` when it differs, the whole then "mixed"), and for an
+    estimate its degrees of freedom, the candidate it was read from and ``interval``:
+    {level: (median, 5%, 95%)} of its posterior ("pooled" for one level of both)."""
 
     freq: float | None
     shape: float | None
@@ -62,6 +133,8 @@ class Noise:
     # provisional (frequency, shape) levels weighting the fits while a level is unknown
     # (an earlier estimate); the judgement still estimates the unknown levels afresh
     guess: tuple | None = None
+    prior: NoisePrior = DEFAULT_PRIOR
+    interval: dict | None = None
 
     @property
     def sources(self):
@@ -69,7 +142,20 @@ class Noise:
 
     @property
     def estimated(self):
-        return "estimated" in self.sources.values()
+        return "prior" in self.sources.values()
+
+    def at_prior_bound(self):
+        """This noise with each estimated level at its prior's upper bound: the noisiest
+        an instrument gives, at which a fit rejected is rejected under any such noise."""
+        pooled = "pooled" in (self.interval or {})
+        src = self.sources
+
+        def high(level):
+            return self.prior.bounds("pooled" if pooled else level)[1]
+
+        return replace(self, freq=high("freq") if src["freq"] == "prior" else self.freq,
+                       shape=high("shape") if src["shape"] == "prior" and self.shape
+                       is not None else self.shape)
 
     @property
     def pooled(self):
@@ -114,15 +200,93 @@ class Noise:
             out["freq_hz"] = [float(v) for v in self.freq_hz]
         if self.shape_per_mode is not None:
             out["shape_per_mode"] = [float(v) for v in self.shape_per_mode]
+        if "replicates" in src.values():
+            out["dof"] = self.dof
         if self.estimated:
             out["dof"], out["model"] = self.dof, self.model
+            out["prior"] = self.prior.to_dict()
+            out["posterior"] = {k: {"median": v[0], "interval_90": [v[1], v[2]]}
+                                for k, v in (self.interval or {}).items()}
         return out
 
 
-def noise_of(measured, freq=None, shape=None):
+def replicate_noise(measurements, *, min_mac=0.8):
+    """The noise of replicate measurements of one state, free of every model: the mean
+    ModalData (frequencies, and the shapes scaled onto the first's by least squares) and
+    a :class:`Noise` (source ``"replicates"``) of the mean, from the pooled relative
+    scatter about it (frequencies on ``modes x (R - 1)`` degrees of freedom, shape entries
+    on ``(sensors - 1) x modes x (R - 1)``), divided by sqrt(R).  The replicates must have
+    the same modes in order (MAC >= ``min_mac`` with the first's shapes, frequencies
+    within 10%) at the same sensors; a StatsError names the one that does not."""
+    from models.modal import ModalData, mac
+
+    ms = list(measurements)
+    if len(ms) < 2:
+        raise StatsError(f"replicates need two measurements or more, got {len(ms)}")
+    first = ms[0]
+    n = min(m.n_modes for m in ms)
+    for m in ms[1:]:
+        if m.n_modes != first.n_modes:
+            raise StatsError(f"{m.source}: {m.n_modes} modes, where {first.source} has "
+                             f"{first.n_modes}; replicates of one state have the same modes")
+        if (m.shapes is None) != (first.shapes is None) or (
+                m.positions is not None and first.positions is not None and (
+                    m.positions.shape != first.positions.shape
+                    or not np.allclose(m.positions, first.positions))):
+            raise StatsError(f"{m.source}: not at the sensors of {first.source}; "
+                             f"replicates are measured at the same sensors")
+        far = np.flatnonzero(abs(m.frequencies_hz / first.frequencies_hz - 1) > 0.1)
+        if far.size:
+            i = int(far[0])
+            raise StatsError(f"{m.source}: mode {i + 1} at {m.frequencies_hz[i]:.6g} Hz, "
+                             f"more than 10% from {first.source}'s {first.frequencies_hz[i]:.6g}"
+                             f" Hz; replicates of one state have the same modes in order")
+        if m.shapes is not None:
+            bad = np.flatnonzero(np.diag(mac(m.shapes, first.shapes)) < min_mac)
+            if bad.size:
+                raise StatsError(f"{m.source}: mode {int(bad[0]) + 1}'s shape has MAC < "
+                                 f"{min_mac} with {first.source}'s; replicates of one state "
+                                 f"have the same modes in order")
+    R = len(ms)
+    f = np.array([m.frequencies_hz[:n] for m in ms])  # (R, modes)
+    f_mean = f.mean(axis=0)
+    dof_f = n * (R - 1)
+    s_f = math.sqrt(float(np.sum((f / f_mean - 1) ** 2)) / dof_f)
+    shapes = s_s = dof_s = None
+    if first.shapes is not None:
+        ref = first.shapes[:, :n]
+        aligned = []
+        for m in ms:
+            phi = m.shapes[:, :n]
+            a = np.sum(phi * ref, axis=0) / np.sum(phi * phi, axis=0)
+            aligned.append(phi * a)
+        aligned = np.array(aligned)  # (R, sensors, modes)
+        shapes = aligned.mean(axis=0)
+        peak = np.max(abs(shapes), axis=0)
+        dof_s = (ref.shape[0] - 1) * n * (R - 1)
+        if dof_s < 1:
+            raise StatsError(f"{first.source}: one sensor leaves the shapes' scatter no "
+                             f"degree of freedom")
+        s_s = math.sqrt(float(np.sum(((aligned - shapes) / peak) ** 2)) / dof_s)
+    names = ", ".join(m.source for m in ms)
+    mean = ModalData(f_mean, shapes, first.positions, source=f"mean of {R} replicates "
+                     f"({names})")
+    root = math.sqrt(R)
+    noise = Noise(max(s_f, 1e-12) / root, None if s_s is None else max(s_s, 1e-12) / root,
+                  "replicates", dof=float(dof_f if dof_s is None else dof_f + dof_s))
+    return mean, noise
+
+
+def noise_of(measured, freq=None, shape=None, prior=None):
     """The noise of ``measured``: the file's ``frequency_std`` / ``shape_std`` when it has
     them, else the stated relative levels ``freq`` / ``shape``, else unknown (to be
-    estimated: :func:`judge` does it)."""
+    estimated under ``prior``, a :class:`NoisePrior`, default :data:`DEFAULT_PRIOR`:
+    :func:`search.stats.judge` does it)."""
+    prior = DEFAULT_PRIOR if prior is None else prior
+    return replace(_noise_of(measured, freq, shape), prior=prior)
+
+
+def _noise_of(measured, freq, shape):
     if measured.frequency_std is not None:
         f_hz = tuple(float(v) for v in measured.frequency_std)
         s_pm = None if measured.shape_std is None else tuple(float(v) for v in measured.shape_std)
@@ -135,7 +299,7 @@ def noise_of(measured, freq=None, shape=None):
     if freq is not None or shape is not None:
         return Noise(None if freq is None else float(freq),
                      None if shape is None else float(shape), "stated")
-    return Noise(None, None, "estimated")
+    return Noise(None, None, "prior")
 
 
 def estimate_noise(fits, noise, measured):
@@ -162,21 +326,31 @@ def estimate_noise(fits, noise, measured):
         raise StatsError(f"{measured.source}: {n} mode(s) leave no degree of freedom to "
                          f"estimate the noise from; state it (--noise-freq, --noise-shape) "
                          f"or give frequency_std in the file")
-    level = math.sqrt(best[0])
+    var, dof, model = best
+    prior = noise.prior
     if noise.pooled:
         two = _two_levels(fits, noise, measured)
+        if two is None:
+            split = _split_levels(next(f for f in fits if f.name == model), noise, measured)
+            if split is not None:
+                two = (*split, dof, model)
         if two is not None:
-            return two
-        split = _split_levels(next(f for f in fits if f.name == best[2]), noise, measured)
-        if split is not None:
-            return Noise(split[0], split[1], "estimated", dof=float(best[1]), model=best[2])
-        return Noise(level, None if measured.shapes is None else level, "estimated",
-                     dof=float(best[1]), model=best[2])
+            s_f, s_s = (posterior_level(v, d, *prior.bounds(k))
+                        for v, d, k in ((two[0], two[1], "freq"), (two[2], two[3], "shape")))
+            return replace(noise, freq=s_f[0], shape=s_s[0], source="prior",
+                           dof=float(two[4]), model=two[5],
+                           interval={"freq": s_f, "shape": s_s})
+        kind = "freq" if measured.shapes is None else "pooled"
+        s = posterior_level(var * dof, dof, *prior.bounds(kind))
+        return replace(noise, freq=s[0], shape=None if measured.shapes is None else s[0],
+                       source="prior", dof=float(dof), model=model, interval={kind: s})
     if noise.freq is None and noise.freq_hz is None:
-        return replace(noise, freq=level, source="estimated", dof=float(best[1]),
-                       model=best[2], shape_source=noise.sources["shape"])
-    return replace(noise, shape=level, shape_source="estimated", dof=float(best[1]),
-                   model=best[2])
+        s = posterior_level(var * dof, dof, *prior.freq)
+        return replace(noise, freq=s[0], source="prior", dof=float(dof), model=model,
+                       shape_source=noise.sources["shape"], interval={"freq": s})
+    s = posterior_level(var * dof, dof, *prior.shape)
+    return replace(noise, shape=s[0], shape_source="prior", dof=float(dof), model=model,
+                   interval={"shape": s})
 
 
 def _two_levels(fits, noise, measured):
@@ -214,7 +388,7 @@ def _two_levels(fits, noise, measured):
     split = _split_levels(f, noise, measured)
     if split is None:
         return None
-    return Noise(split[0], split[1], "estimated", dof=float(dof), model=f.name)
+    return (*split, dof, f.name)
 
 
 def _split_levels(f, noise, measured, significance=0.01, ratio=2.0):
@@ -237,7 +411,7 @@ def _split_levels(f, noise, measured, significance=0.01, ratio=2.0):
     F = var_s / var_f
     if F < ratio**2 or _st.f.sf(F, dof_s, dof_f) >= significance:
         return None
-    return math.sqrt(var_f), math.sqrt(var_s)
+    return var_f * dof_f, dof_f, var_s * dof_s, dof_s
 
 
 def lack_of_fit(f, noise, measured, pure):

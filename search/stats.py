@@ -512,15 +512,19 @@ def judge(fitted, measured, noise, *, alpha=ALPHA):
     here = not noise.known(measured)
     bic = {n: f.bic(full, measured) for n, f in fitted.items()}
     prob = probabilities(bic)
+    bound = full.at_prior_bound() if here else None
     records = {n: Judged(n, f, f.chi2(full, measured), f.dof, f.p_value(full, measured),
                          bic[n], prob[n], f.std(full, measured), f.at_bound,
-                         _untestable(f, here and full.model == n))
+                         _untestable(f, here and full.model == n and f.p_value(
+                             bound, measured) >= alpha))
                for n, f in fitted.items()}
     return Judgement(full, alpha, records, here)
 
 
 def _untestable(f, own_noise):
-    """Why the fit ``f``'s p-value is no test, or None."""
+    """Why the fit ``f``'s p-value is no test, or None.  ``own_noise``: the noise was read
+    off this fit and its fit would pass at the prior's noisiest level (a fit rejected even
+    there is rejected by the prior, not by its own residual: a test)."""
     if own_noise:
         return ("the noise was estimated from this candidate's own residual, so its "
                 "chi-square equals its degrees of freedom by construction")

@@ -16,9 +16,13 @@ def format_noise(noise):
     parts = [f"frequencies {100 * noise['freq']:.3g}%"]
     if noise.get("shape") is not None:
         parts.append(f"shapes {100 * noise['shape']:.3g}%")
+    post = noise.get("posterior") or {}
+    spans = "; ".join(f"{k} 90% {100 * v['interval_90'][0]:.3g}-"
+                      f"{100 * v['interval_90'][1]:.3g}%" for k, v in post.items())
     words = {"file": "from the file", "stated": "as stated",
-             "estimated": (f"estimated from the residual of {noise.get('model')} "
-                           f"({noise.get('dof') or 0:.0f} dof)")}
+             "prior": (f"estimated from the residual of {noise.get('model')} "
+                       f"({noise.get('dof') or 0:.0f} dof) under the instrument prior"
+                       + (f", {spans}" if spans else ""))}
     src = noise.get("sources") or {"freq": noise["source"], "shape": noise["source"]}
     if src["freq"] == src["shape"] or noise.get("shape") is None:
         source = words[src["freq"]]

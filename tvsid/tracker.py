@@ -280,16 +280,19 @@ class Tracker:
 
     def __init__(self, space="beam", *, threshold=DEFAULT_THRESHOLD, strategy="best-first",
                  journal=None, resume=False, noise_freq=None, noise_shape=None,
-                 run=None, executor=None, kind="chi2", alpha=ALPHA):
+                 run=None, executor=None, kind="chi2", alpha=ALPHA, noise_prior=None):
         threshold = DEFAULT_THRESHOLD if threshold is None else threshold
         self.space, self.threshold, self.strategy = space, threshold, strategy
         self.kind, self.alpha = kind, alpha
         self.executor = executor
         self.noise = {"noise_freq": noise_freq, "noise_shape": noise_shape}
+        if noise_prior is not None:  # in the journal's header only when stated
+            self.noise["noise_prior"] = noise_prior.to_dict()
         # unstated noise is estimated at the first searched epoch and carried on
         # (Evidence.carry)
         self.objective = objective_for(kind, threshold=threshold, alpha=alpha,
-                                       noise_freq=noise_freq, noise_shape=noise_shape)
+                                       noise_freq=noise_freq, noise_shape=noise_shape,
+                                       noise_prior=noise_prior)
         self.kb = load_space(space)
         self.net = space_net(self.kb)
         self.current = None  # an Estimate: the identified model at its estimated values
@@ -315,11 +318,14 @@ class Tracker:
         for r in good:
             n = r.get("noise")
             src = n.get("sources") if isinstance(n, dict) else None
-            if (isinstance(src, dict) and "estimated" in src.values()
+            # "estimated": a journal written before the instrument prior, the same meaning
+            src = {k: "prior" if v == "estimated" else v for k, v in src.items()} \
+                if isinstance(src, dict) else src
+            if (isinstance(src, dict) and "prior" in src.values()
                     and isinstance(n.get("freq"), int | float)
                     and isinstance(n.get("shape"), int | float)):
                 self.objective.carried = Noise(float(n["freq"]), float(n["shape"]),
-                                               src.get("freq", "estimated"),
+                                               src.get("freq", "prior"),
                                                dof=n.get("dof"), model=n.get("model"),
                                                shape_source=src.get("shape"))
                 return

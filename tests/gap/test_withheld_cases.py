@@ -26,7 +26,7 @@ def test_a_clean_clamped_pinned_beam_at_unstated_noise_is_none():
     """Was "unexplained": the default 0.5% made a 1% noise look far off."""
     b = Beam(length=0.8, **BRASS, left="clamped", right="pinned")
     d = diagnose(b, _measure(b, 1.0))
-    assert d.effect == "none" and d.noise["source"] == "estimated"
+    assert d.effect == "none" and d.noise["source"] == "prior"
     # one level for frequencies and shapes (search.stats): the shapes' 3% rules it
     assert d.noise["shape"] == pytest.approx(0.03, rel=0.5)
 

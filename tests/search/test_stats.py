@@ -42,7 +42,7 @@ def test_the_estimated_noise_is_within_a_factor_1_5_of_the_truth(level):
         measured = corrupt(exact, 100 * level, seed=k, distribution="normal")
         out = identify_model(measured, kb=KB)
         # the right model, or one the data cannot tell from it (a 0.7% mass is)
-        assert out.noise["source"] == "estimated" and structure in (out.model, *out.equivalent)
+        assert out.noise["source"] == "prior" and structure in (out.model, *out.equivalent)
         ratios.append(out.noise["freq"] / level)
     print(f"estimated / true noise at {100 * level:g}%: {np.round(ratios, 2)}")
     assert all(1 / 1.5 <= r <= 1.5 for r in ratios), ratios
@@ -138,11 +138,15 @@ def test_the_identification_study_subset_is_right_and_calibrated(capsys):
     assert result["right"] >= 0.9
     assert result["confident"] >= 10 and result["confident_right"] >= 0.9
     json.dumps({k: v for k, v in result.items() if k != "rows"})  # JSON-clean
-    # no p-value from a noise read off the same fit is reported as a test
-    own = [r for r in result["rows"] if r["noise_used"]["source"] == "estimated"
+    # no p-value from a noise read off the same fit is reported as a test -- unless the
+    # fit is rejected even at the prior's noisiest level (the prior, not the fit, then
+    # sets the noise that rejects it)
+    own = [r for r in result["rows"] if r["noise_used"]["source"] == "prior"
            and r["noise_used"]["model"] == r["model"]]
-    assert own and all(r["testable"] is False and "own residual" in r["untestable_reason"]
-                       for r in own)
+    untested = [r for r in own if not r["testable"]]
+    assert own and all("own residual" in r["untestable_reason"] for r in untested)
+    assert all(r["p_value"] < 0.01 for r in own if r["testable"])
+    assert len(untested) > len(own) / 2
     assert all(r["testable"] for r in result["rows"] if r["stated"])
 
 
@@ -181,7 +185,7 @@ def test_frequencies_more_precise_than_shapes_get_their_own_level():
     right = _fit_of(rng, "right", 1, 0.008, 0.035)
     pair = _fit_of(rng, "pair", 2, 0.024, 0.033)
     nominal = _fit_of(rng, "none", 0, 0.03, 0.035)
-    got = judge([nominal, right, pair], measured, Noise(None, None, "estimated"))
+    got = judge([nominal, right, pair], measured, Noise(None, None, "prior"))
     assert got.noise.model == "right" and got.noise.freq != got.noise.shape
     assert 0.006 < got.noise.freq < 0.011 and 0.03 < got.noise.shape < 0.045
     assert got["none"].p_value < 0.01 and got.best == "right"
@@ -189,14 +193,14 @@ def test_frequencies_more_precise_than_shapes_get_their_own_level():
     rng = np.random.default_rng(8)
     measured = _synthetic(rng)
     alike = judge([_fit_of(rng, "a", 1, 0.03, 0.03), _fit_of(rng, "b", 1, 0.031, 0.032)],
-                  measured, Noise(None, None, "estimated"))
+                  measured, Noise(None, None, "prior"))
     assert alike.noise.freq == alike.noise.shape
 
 
 def test_the_lack_of_fit_test_rejects_shapes_rougher_than_their_pure_error():
     rng = np.random.default_rng(3)
     measured = _synthetic(rng)
-    noise = Noise(0.01, 0.037, "estimated")
+    noise = Noise(0.01, 0.037, "prior")
     pure = (0.037**2, 20)
     misfit = _fit_of(rng, "taper", 3, 0.01, 0.074)  # every candidate of a taper: twice
     fits = _fit_of(rng, "right", 3, 0.01, 0.037)

@@ -82,7 +82,7 @@ def test_identify_json_keys(measured_files, capsys):
     # the statistical judgement's keys (issue 13)
     assert {"noise", "chi2", "dof", "p_value", "probabilities", "equivalent",
             "fit_evaluations"} <= set(out)
-    assert out["noise"]["source"] == "estimated" and out["noise"]["freq"] > 0
+    assert out["noise"]["source"] == "prior" and out["noise"]["freq"] > 0
     assert out["J"] == out["chi2"] and out["dof"] > 0 and 0 <= out["p_value"] <= 1
     assert abs(sum(out["probabilities"].values()) - 1) < 1e-9
     assert max(out["probabilities"], key=out["probabilities"].get) == out["model"]

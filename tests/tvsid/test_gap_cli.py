@@ -50,7 +50,7 @@ def test_gap_json_has_exactly_the_keys(files, tmp_path):
                         "probabilities", "equivalent", "uncertainty", "location_interval",
                         "at_bound", "p_value", "evidence_only", "testable",
                         "untestable_reason", "location_likelihood"}
-    assert out["noise"]["sources"] == {"freq": "estimated", "shape": "stated"}
+    assert out["noise"]["sources"] == {"freq": "prior", "shape": "stated"}
     assert abs(sum(out["probabilities"].values()) - 1) < 1e-9 and out["at_bound"] is False
     assert out["effect"] == "added_mass" and out["location"] == pytest.approx(0.8, abs=0.12)
     assert set(out["where"]) == {"modes", "position", "per_mode", "aliased"}

@@ -57,7 +57,7 @@ def test_modes_writes_modal_data_that_identify_reads(frf_file, tmp_path, capsys)
     assert main(["identify", "--measured", str(js), "--json"]) == 0
     got = json.loads(capsys.readouterr().out)
     assert got["model"] == "cantilever_tip_mass"
-    assert got["noise"]["sources"] == {"freq": "file", "shape": "estimated"}
+    assert got["noise"]["sources"] == {"freq": "file", "shape": "prior"}
     assert main(["identify", "--measured", str(out), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["model"] == "cantilever_tip_mass"
 

@@ -69,7 +69,7 @@ def test_tracker_keeps_searches_and_journals(tmp_path):
     assert [r["searched"] for r in records] == [True, False, True, False]
     # kept: only the current model and its neighbour in the net (the tip-mass child)
     assert records[1]["evaluations"] == 2
-    assert records[1]["noise"]["source"] == "estimated"  # at epoch 1, carried on
+    assert records[1]["noise"]["source"] == "prior"  # at epoch 1, carried on
     on_disk, _ = read_journal(journal)
     assert [r["epoch"] for r in on_disk] == [1, 2, 3, 4]
     assert all(isinstance(r["EF"], float) for r in on_disk)
