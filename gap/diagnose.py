@@ -65,6 +65,10 @@ NONE_LEVEL = 2.0  # a nominal gap below 2 noise units is "within measurement noi
 # SCAN of its first; least squares refines the best two points
 LEVELS = (0.1, 0.3, 0.5, 0.7, 0.9)
 SCAN = tuple(np.linspace(0.02, 0.98, 9))
+# where a frequency-only diagnosis reads its models' shapes (fractions of the length):
+# the ends and three points at irrational fractions, so that no mode is zero at them all
+FREQUENCY_ONLY_POINTS = np.array([0.0, 1 / math.e, 1 / math.pi + 0.3, 1 / math.sqrt(2) + 0.2,
+                                  1.0])
 
 
 class DiagnosisError(ValueError):
@@ -146,12 +150,16 @@ class Diagnosis:
 
 def diagnose(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=None,
              alpha=ALPHA, pairs=True, n_elements=30, executor=None, effects=None,
-             library=EFFECTS, cache=None):
+             library=EFFECTS, cache=None, noise_prior=None, noise=None):
     """Diagnose the gap between the ``nominal`` Beam and ``measured`` ModalData.
 
     The noise: the file's, else ``noise_freq`` / ``noise_shape`` (relative standard
-    deviations), else estimated.  Returns a :class:`Diagnosis`.  ``executor`` (a
-    concurrent.futures Executor) fits the candidates concurrently.  ``library``: the
+    deviations), else estimated under ``noise_prior`` (a :class:`search.noise.NoisePrior`;
+    default the instrument prior, :data:`search.noise.DEFAULT_PRIOR`); ``noise`` (a
+    :class:`search.noise.Noise`, replicates': :func:`search.noise.replicate_noise`) is
+    used where the file and the statement give none.  Returns a
+    :class:`Diagnosis`.  ``executor`` (a concurrent.futures Executor) fits the candidates
+    concurrently.  ``library``: the
     candidate effects (:class:`gap.Effect`; default :data:`EFFECTS`; add one's own as
     ``EFFECTS + (mine,)``), taken from the frames of their net
     (:func:`gap.effect_space`).  ``effects`` (names or labels) limits them.
@@ -164,7 +172,8 @@ def diagnose(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=No
     """
     problem = prepare(nominal, measured, holdout=holdout, noise_freq=noise_freq,
                       noise_shape=noise_shape, alpha=alpha, pairs=pairs,
-                      n_elements=n_elements, effects=effects, library=library, cache=cache)
+                      n_elements=n_elements, effects=effects, library=library, cache=cache,
+                      noise_prior=noise_prior, noise=noise)
     found = localize(problem)
     effects = candidates(problem, found)
     fits = fit(problem, effects, found, executor=executor)
@@ -210,9 +219,11 @@ class Problem:
 
     @property
     def positions(self):
-        """Where responses are read: the sensors (the ends, with frequencies alone)."""
+        """Where responses are read: the sensors (with frequencies alone, the ends and
+        points that no mode of any supports has a node at all of: a clamped-clamped
+        beam's ends alone would read every shape as zero)."""
         x = self.measured.positions
-        return np.array([0.0, self.nominal.length]) if x is None else x
+        return FREQUENCY_ONLY_POINTS * self.nominal.length if x is None else x
 
     def response(self, beam, theory="euler"):
         """The FE modal data of ``beam`` at the sensors (raises where it has none)."""
@@ -254,7 +265,7 @@ class Problem:
 
 def prepare(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=None,
             alpha=ALPHA, pairs=True, n_elements=30, effects=None, library=EFFECTS,
-            cache=None):
+            cache=None, noise_prior=None, noise=None):
     """The :class:`Problem` of a diagnosis, or DiagnosisError for inputs it cannot use:
     the effects known, the noise levels positive, the sensors on the beam, enough modes
     to hold some out, the nominal beam measured (:func:`check_nominal`)."""
@@ -278,7 +289,10 @@ def prepare(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=Non
         n_elements = elements_for(nominal, n, at_least=n_elements, error=MODEL_PRECISION)
     except ValueError as exc:  # a nominal past buckling has no modes to judge
         raise DiagnosisError(f"the nominal beam has no response: {exc}") from None
-    noise = noise_of(measured, noise_freq, noise_shape)
+    given = noise
+    noise = noise_of(measured, noise_freq, noise_shape, noise_prior)
+    if given is not None and not noise.known(measured):
+        noise = given
     pure = (pure_shape_error(nominal, measured, n_elements=n_elements)
             if not noise.known(measured) else None)
     chosen = tuple(e for e in known if effects is None or e.name in effects
@@ -298,7 +312,7 @@ def check_nominal(nominal, measured, response=None):
     if response is None:
         response = ModelCache().modal_data(
             nominal, elements_for(nominal, measured.n_modes, at_least=30), measured.n_modes,
-            np.array([0.0, nominal.length]))
+            FREQUENCY_ONLY_POINTS * nominal.length)
     factor = scale_mismatch(measured.frequencies_hz, [response.frequencies_hz])
     if factor is not None:
         what = "the nominal beam"
@@ -478,9 +492,15 @@ def fit(problem, effects, localization, *, executor=None, earlier=None):
 def needs_pairs(problem, passing):
     """Whether pairs are fitted, given the names that pass among the singles: when the
     nominal fails and no single passes -- or, the noise estimated, whenever the nominal
-    fails (a noise read off the best single would absorb a second effect)."""
-    return problem.pairs and "none" not in passing and (
-        problem.noise.estimated or not [m for m in passing if m != "none"])
+    fails (a noise read off the best single would absorb a second effect).  Never when
+    the data leave a pair no degree of freedom (two parameters or more and a scale per
+    measured shape: one or two frequencies alone), which it would fit exactly and
+    untested."""
+    m = problem.measured
+    data = m.n_modes * (1 if m.shapes is None else 1 + m.shapes.shape[0])
+    scales = 0 if m.shapes is None else m.n_modes
+    return problem.pairs and "none" not in passing and data - scales > 2 and (
+        problem.noise.estimated or not [n for n in passing if n != "none"])
 
 
 @dataclass(frozen=True)
@@ -749,10 +769,11 @@ def _passes(problem, j, fits, name):
     """Whether candidate ``name`` passes (see :func:`judge`)."""
     noise, alpha = j.noise, j.alpha
     full = fits.full[name]
-    if noise.sources["shape"] == "estimated" and lack_of_fit(
+    if noise.sources["shape"] == "prior" and lack_of_fit(
             full, noise, problem.measured, problem.pure) < alpha:
         return False
-    own = j.estimated_here and noise.model == name  # the noise read off this fit
+    # the noise read off this fit, and the prior cannot reject it: no test of its own
+    own = j.estimated_here and noise.model == name and not j[name].testable
     test_chow = noise.estimated and problem.held and name != "none"
     if own and not test_chow:
         return True

@@ -129,6 +129,15 @@ def _band(args):
         lo, hi = args.band
         if not lo < hi:
             raise UsageError(f"--band {lo:g} {hi:g}: expected LO < HI (Hz)")
+    if getattr(args, "noise_prior", None) is not None:
+        from search.noise import NoisePrior
+
+        f_lo, f_hi, s_lo, s_hi = args.noise_prior
+        try:
+            args.noise_prior = NoisePrior(freq=(f_lo, f_hi), shape=(s_lo, s_hi))
+        except ValueError as exc:
+            raise UsageError(f"--noise-prior {f_lo:g} {f_hi:g} {s_lo:g} {s_hi:g}: {exc}") \
+                from None
 
 
 def _demo(args):
@@ -176,10 +185,11 @@ def _gap(args):
 
     with _pictures(args.plot):
         beam = read_beam(args.beam)
-        measured = _read_measured(args.measured, args)
+        measured, noise = _measured_and_noise(args)
         with executor(args.scheduler, args.workers) as ex:
             d = diagnose(beam, measured, holdout=args.holdout, noise_freq=args.noise_freq,
-                         noise_shape=args.noise_shape, alpha=args.alpha, executor=ex)
+                         noise_shape=args.noise_shape, alpha=args.alpha, executor=ex,
+                         noise_prior=args.noise_prior, noise=noise)
         if args.plot:
             path = plot_diagnosis(d, args.plot)
             print(f"tvsid gap: plots written to {path}", file=sys.stderr)
@@ -281,6 +291,7 @@ def _track(args):
                 [journal.with_name(f"{journal.stem}-{n}{journal.suffix}") for n in names])
     options = {"space": args.space, "threshold": args.threshold, "resume": args.resume,
                "noise_freq": args.noise_freq, "noise_shape": args.noise_shape,
+               "noise_prior": args.noise_prior,
                "kind": args.objective, "alpha": args.alpha,
                "read": partial(read_modal, band=args.band, n_modes=args.modes)}
     several = len(streams) > 1
@@ -359,6 +370,21 @@ def _read_measured(path, args):
     return read_modal(path, band=args.band, n_modes=args.modes)
 
 
+def _measured_and_noise(args):
+    """The measurement and, with ``--replicates``, the noise of their mean
+    (:func:`search.noise.replicate_noise`; used where the file and --noise-* give none)."""
+    measured = _read_measured(args.measured, args)
+    if not getattr(args, "replicates", None):
+        return measured, None
+    from search.noise import StatsError, replicate_noise
+
+    try:
+        return replicate_noise([measured, *(_read_measured(p, args)
+                                            for p in args.replicates)])
+    except StatsError as exc:
+        raise UsageError(f"--replicates: {exc}") from None
+
+
 def _modes(args):
     from models.measured.ema import extract
     from models.measured.frf import read_frf
@@ -393,12 +419,13 @@ def _identify(args):
     from .identifyreport import format_identification
     from .pipeline import identify
 
-    measured = _read_measured(args.measured, args)
+    measured, noise = _measured_and_noise(args)
     with executor(args.scheduler, args.workers) as ex:
         # frequencies alone: the model, not the matrices (gap and parameters null)
         out = identify(measured, args.space, strategy=args.strategy, threshold=args.threshold,
                        noise_freq=args.noise_freq, noise_shape=args.noise_shape, executor=ex,
-                       kind=args.objective, alpha=args.alpha)
+                       kind=args.objective, alpha=args.alpha, noise_prior=args.noise_prior,
+                       noise=noise)
     return out.to_dict(), format_identification
 
 
@@ -434,6 +461,19 @@ def _noise_args(parser):
                         help="relative standard deviation of the mode-shape entries, of "
                              "each mode's largest (default: the file's shape_std, else "
                              "estimated)")
+    parser.add_argument("--noise-prior", type=float, nargs=4, default=None,
+                        metavar=("F_LO", "F_HI", "S_LO", "S_HI"),
+                        help="bounds of the log-uniform prior on instrument precision that "
+                             "an unstated noise level is estimated under: relative frequency "
+                             "noise F_LO..F_HI and shape noise S_LO..S_HI (default 1e-4 0.1 "
+                             "1e-3 0.3)")
+
+
+def _replicate_args(parser):
+    parser.add_argument("--replicates", nargs="+", default=None, metavar="FILE",
+                        help="further measurements of the same state (same modes, same "
+                             "sensors): their mean is judged, against the noise of their "
+                             "scatter where the file and --noise-* give none")
 
 
 def _json(parser, help="print JSON on stdout (and nothing else there)"):
@@ -547,7 +587,7 @@ COMMANDS = {
     "demo": (_demo, "run the paper's scenario end to end with no input", [_demo_args]),
     "paper": (_paper, "reproduce the paper's tables and figures", [_paper_args]),
     "gap": (_gap, "diagnose the sim-to-real gap of a nominal beam model",
-            [_gap_args, _frf_args, _noise_args, _dask_args]),
+            [_gap_args, _frf_args, _noise_args, _replicate_args, _dask_args]),
     "gap-bench": (_gap_bench, "the blind withheld-effect suite of the diagnosis",
                   [_gap_bench_args, _dask_args]),
     "id-bench": (_id_bench, "the identification study: seeded cases of independent physics, "
@@ -556,7 +596,7 @@ COMMANDS = {
               [_track_args, _noise_args, _frf_args, _dask_args,
                lambda p: _json(p, "one JSON line per epoch on stdout")]),
     "identify": (_identify, "identify the model of one measurement",
-                 [_identify_args, _frf_args, _noise_args, _dask_args]),
+                 [_identify_args, _frf_args, _noise_args, _replicate_args, _dask_args]),
     "modes": (_modes, "extract modal data from measured FRFs (UFF 58/58b)",
               [_modes_args, _frf_args]),
     "bench": (_bench, "the performance report: every benchmark against its baseline in "

@@ -297,11 +297,13 @@ class Evidence:
 
     kind = "chi2"
 
-    def __init__(self, *, alpha=ALPHA, noise_freq=None, noise_shape=None, noise=None):
+    def __init__(self, *, alpha=ALPHA, noise_freq=None, noise_shape=None, noise=None,
+                 noise_prior=None):
         self.alpha, self.stated, self.carried = alpha, (noise_freq, noise_shape), noise
+        self.prior = noise_prior
 
     def noise(self, measured):
-        noise = noise_of(measured, *self.stated)
+        noise = noise_of(measured, *self.stated, self.prior)
         if not noise.known(measured) and self.carried is not None:
             return self.carried
         return noise
@@ -467,14 +469,14 @@ class PaperJ:
 
 
 def objective_for(kind="chi2", *, threshold=DEFAULT_THRESHOLD, alpha=ALPHA, noise_freq=None,
-                  noise_shape=None, noise=None):
+                  noise_shape=None, noise=None, noise_prior=None):
     """The objective an identification is judged by: :class:`Evidence` for ``"chi2"``,
     else :class:`PaperJ` of that kind."""
     if kind not in OBJECTIVES:
         raise ValueError(f"unknown objective {kind!r}; expected one of {OBJECTIVES}")
     if kind == "chi2":
         return Evidence(alpha=alpha, noise_freq=noise_freq, noise_shape=noise_shape,
-                        noise=noise)
+                        noise=noise, noise_prior=noise_prior)
     return PaperJ(kind, threshold=threshold)
 
 

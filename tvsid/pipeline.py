@@ -228,8 +228,11 @@ def errors(truth, positions, apriori, M, K, *, n_modes=5):
 def identify(measured, space="beam", *, strategy="best-first", threshold=DEFAULT_THRESHOLD,
              truth=None, previous=None, kb=None, identifier=None, noise_freq=None,
              noise_shape=None, executor=None, diagnose_gap=True, kind="chi2", alpha=ALPHA,
-             noise=None, objective=None):
+             noise=None, objective=None, noise_prior=None):
     """Model ID then parameter ID of one measurement.
+
+    ``noise_prior`` (a :class:`search.noise.NoisePrior`) bounds a noise level that
+    nothing states (default the instrument prior).
 
     ``executor`` (a concurrent.futures Executor) evaluates search children and fits the
     diagnosis's candidates concurrently; the results are those of the serial run.
@@ -248,7 +251,8 @@ def identify(measured, space="beam", *, strategy="best-first", threshold=DEFAULT
     """
     if objective is None:
         objective = objective_for(kind, threshold=threshold, alpha=alpha,
-                                  noise_freq=noise_freq, noise_shape=noise_shape, noise=noise)
+                                  noise_freq=noise_freq, noise_shape=noise_shape, noise=noise,
+                                  noise_prior=noise_prior)
     model = identify_model(measured, space, strategy=strategy, previous=previous, kb=kb,
                            executor=executor, objective=objective)
     levels = objective.gap_noise(model, noise_freq, noise_shape)
@@ -262,7 +266,8 @@ def identify(measured, space="beam", *, strategy="best-first", threshold=DEFAULT
     if diagnose_gap and (levels is None or not model.exact) and measured.n_modes >= 3:
         noise_freq, noise_shape = levels or (None, None)
         gap = diagnose(beam, measured, noise_freq=noise_freq, noise_shape=noise_shape,
-                       alpha=alpha, executor=executor)
+                       alpha=alpha, executor=executor,
+                       noise_prior=getattr(objective, "prior", None))
         if levels is None:  # one verdict: the model judged at the diagnosis's final noise
             model = objective.at_noise(model, gap.verdict.judgement.noise, measured)
         if gap.beam is not None:
