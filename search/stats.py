@@ -41,7 +41,7 @@ from scipy import stats as _st
 from scipy.optimize import least_squares
 
 from .evidence import EQUIVALENT_ODDS, probabilities, simplest, within_odds
-from .noise import MODEL_PRECISION, Noise, StatsError, estimate_noise, noise_of
+from .noise import MODEL_PRECISION, Noise, StatsError, estimate_noise, lack_of_fit, noise_of
 from .objectives import _shapes_at, pair
 
 __all__ = ["ALPHA", "EQUIVALENT_ODDS", "MODEL_PRECISION", "NO_RESPONSE", "Candidate",
@@ -454,6 +454,7 @@ class Judged:
     std: dict
     at_bound: tuple = ()
     untestable: str | None = None
+    lack_of_fit: float | None = None  # its shapes against their pure error, when given
 
     @property
     def testable(self):
@@ -464,7 +465,7 @@ class Judged:
         return self.fitted.values
 
     def passes(self, alpha):
-        return self.p_value >= alpha
+        return self.p_value >= alpha and (self.lack_of_fit is None or self.lack_of_fit >= alpha)
 
 
 @dataclass(frozen=True)
@@ -501,10 +502,14 @@ class Judgement:
         return float(_st.chi2.isf(self.alpha, max(self.records[name].dof, 1)))
 
 
-def judge(fitted, measured, noise, *, alpha=ALPHA):
+def judge(fitted, measured, noise, *, alpha=ALPHA, pure=None):
     """Judge candidates' fits together: complete the noise (estimate the unknown levels,
     :func:`search.noise.estimate_noise`), then per candidate its chi2, p-value, BIC
-    probability and standard errors; a :class:`Judgement`."""
+    probability and standard errors; a :class:`Judgement`.  ``pure``: the shapes' pure
+    error ``(variance, dof)``, free of every candidate; with the shapes' level estimated,
+    each candidate's shapes then also take the lack-of-fit test against it
+    (:func:`search.noise.lack_of_fit`), which tests even the candidate the level was read
+    off: its ``p_value`` is then that test's."""
     fitted = {f.name: f for f in fitted}
     if not fitted:
         raise StatsError("no candidates to judge")
@@ -513,11 +518,16 @@ def judge(fitted, measured, noise, *, alpha=ALPHA):
     bic = {n: f.bic(full, measured) for n, f in fitted.items()}
     prob = probabilities(bic)
     bound = full.at_prior_bound() if here else None
-    records = {n: Judged(n, f, f.chi2(full, measured), f.dof, f.p_value(full, measured),
-                         bic[n], prob[n], f.std(full, measured), f.at_bound,
-                         _untestable(f, here and full.model == n and f.p_value(
-                             bound, measured) >= alpha))
-               for n, f in fitted.items()}
+    shapes_estimated = full.sources["shape"] == "prior" and measured.shapes is not None
+    records = {}
+    for n, f in fitted.items():
+        lof = lack_of_fit(f, full, measured, pure) if pure and shapes_estimated else None
+        own = here and full.model == n and f.p_value(bound, measured) >= alpha
+        p = f.p_value(full, measured)
+        if own and lof is not None:  # its chi-square is no test; its shapes' misfit is
+            p, own = lof, False
+        records[n] = Judged(n, f, f.chi2(full, measured), f.dof, p, bic[n], prob[n],
+                            f.std(full, measured), f.at_bound, _untestable(f, own), lof)
     return Judgement(full, alpha, records, here)
 
 

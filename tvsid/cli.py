@@ -240,18 +240,24 @@ def _gap_bench(args):
 def _id_bench(args):
     from tqdm import tqdm
 
-    from .idbench import format_study, run_study
+    from .idbench import format_outside, format_study, run_outside, run_study
 
-    bar = tqdm(total=args.cases, desc="tvsid id-bench", unit="case", file=sys.stderr,
-               disable=None)
-    result = run_study(args.cases, args.seed, progress=lambda r: bar.update(1))
+    run, text, n = ((run_study, format_study, args.cases or 200) if args.suite == "space"
+                    else (run_outside, format_outside, args.cases or 40))
+    bar = tqdm(total=n, desc="tvsid id-bench", unit="case", file=sys.stderr, disable=None)
+    result = run(n, args.seed, progress=lambda r: bar.update(1))
     bar.close()
-    return result, format_study
+    return result, text
 
 
 def _id_bench_args(parser):
-    parser.add_argument("--cases", type=_count, default=200,
-                        help="how many seeded cases (default 200)")
+    parser.add_argument("--suite", choices=("space", "outside"), default="space",
+                        help="space: truths of the space's forms and a tip spring, noise "
+                             "stated and unstated (default); outside: truths outside the "
+                             "space (tip spring, crack, intermediate support, rotary tip "
+                             "mass), noise unstated, identified with the gap diagnosis")
+    parser.add_argument("--cases", type=_count, default=None,
+                        help="how many seeded cases (default 200; outside: 40)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the cases and noise")
 
 

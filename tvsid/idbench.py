@@ -25,6 +25,7 @@ possible), when the answer is that nearest model.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -37,7 +38,8 @@ from search.stats import noise_of
 
 from .modelid import StatisticalObjective, identify_model
 
-__all__ = ["Case", "cases", "format_study", "run_study"]
+__all__ = ["Case", "OutsideCase", "cases", "format_outside", "format_study",
+           "outside_cases", "run_outside", "run_study"]
 
 IN_SPACE = ("cantilever", "cantilever_tip_mass", "supported", "supported_added_mass",
             "clamped_supported")
@@ -241,5 +243,119 @@ def format_study(result):
     if result["misses"]:
         out.append("\nmisses:")
         out += [f"  case {r['case']}: {r['label']}: {r['why']} (P = {r['probability']:.2f})"
+                for r in result["misses"]]
+    return "\n".join(out)
+
+
+# -- truths outside the space, identified with the gap diagnosis (``--suite outside``) ------
+
+OUTSIDE = ("tip_spring", "crack", "elastic_support", "rotary_tip_mass")
+
+
+@dataclass(frozen=True)
+class OutsideCase:
+    index: int
+    kind: str  # one of OUTSIDE
+    truth: object  # a Beam
+    detail: str
+    noise: float  # relative, frequencies and shapes; never stated
+    n_modes: int
+    n_sensors: int
+    seed: int
+
+    @property
+    def label(self):
+        return f"{self.kind} ({self.detail}), {100 * self.noise:.1f}% unstated, " \
+               f"{self.n_modes} modes"
+
+
+def outside_cases(n=40, seed=0, kb=None):
+    """``n`` seeded truths outside the space, of the cantilever prototype with its material
+    off by up to 0.3%: a tip spring (2-60 EI/L^3, log-uniform), a crack (EI x 0.1-0.3 over
+    0.03-0.05 L, centred at 0.15-0.8 L), an intermediate elastic support (10-100 EI/L^3 at
+    0.3-0.8 L), a tip mass of 0.1-0.5 beam masses with rotary inertia (radius of gyration
+    0.05-0.15 L); 3-4 modes at 7-9 sensors, 1-5% normal noise, never stated."""
+    kb = kb or beam_space()
+    rng = np.random.default_rng(seed)
+    proto = kb["cantilever"].get("beam").bare()
+    out = []
+    for i in range(n):
+        kind = OUTSIDE[i % len(OUTSIDE)]
+        b = replace(proto, youngs_modulus=proto.youngs_modulus * (1 + rng.uniform(-3e-3, 3e-3)),
+                    density=proto.density * (1 + rng.uniform(-3e-3, 3e-3))).with_ends(
+            "clamped", "free")
+        L, EI = b.length, b.EI
+        if kind == "tip_spring":
+            k = float(10 ** rng.uniform(math.log10(2), math.log10(60)) * EI / L**3)
+            truth, detail = b.with_spring(L, translational=k), f"k = {k:.3g} N/m"
+        elif kind == "crack":
+            factor, width = float(rng.uniform(0.1, 0.3)), float(rng.uniform(0.03, 0.05) * L)
+            at = float(rng.uniform(0.15, 0.8) * L)
+            truth = b.with_segment(at - width / 2, at + width / 2, stiffness_factor=factor)
+            detail = f"EI x{factor:.2f} over {width / L:.3f} L at {at / L:.2f} L"
+        elif kind == "elastic_support":
+            k = float(10 ** rng.uniform(1, 2) * EI / L**3)
+            at = float(rng.uniform(0.3, 0.8) * L)
+            truth, detail = b.with_spring(at, translational=k), f"k = {k:.3g} N/m at " \
+                                                                 f"{at / L:.2f} L"
+        else:
+            m = float(rng.uniform(0.1, 0.5) * b.mass)
+            r = float(rng.uniform(0.05, 0.15) * L)
+            truth = b.with_mass(L, m, rotary_inertia=m * r * r)
+            detail = f"{m / b.mass:.2f} m, radius of gyration {r / L:.2f} L"
+        out.append(OutsideCase(i, kind, truth, detail, float(rng.uniform(0.01, 0.05)),
+                               int(rng.integers(3, 5)), int(rng.integers(7, 10)),
+                               int(rng.integers(2**31))))
+    return out
+
+
+def run_outside(n=40, seed=0, *, progress=None):
+    """Identify every truth outside the space (:func:`tvsid.pipeline.identify`, the gap
+    diagnosis included, the noise unstated); right when the answer is not called exact."""
+    from .pipeline import identify
+
+    kb = beam_space()
+    rows = []
+    for case in outside_cases(n, seed, kb):
+        exact, measured = measure(case)
+        out = identify(measured, kb=kb).to_dict()
+        gap = out.get("gap") or {}
+        rows.append({"case": case.index, "label": case.label, "kind": case.kind,
+                     "model": out["model"], "exact": out["exact"], "p_value": out["p_value"],
+                     "testable": out["testable"], "untestable_reason": out["untestable_reason"],
+                     "outside_space": out.get("outside_space"), "effect": gap.get("effect"),
+                     "noise_used": out["noise"], "right": out["exact"] is False})
+        if progress is not None:
+            progress(rows[-1])
+    kinds = {}
+    for r in rows:
+        kinds.setdefault(r["kind"], []).append(r)
+    return {"cases": n, "seed": seed, "suite": "outside",
+            "not_exact": sum(r["right"] for r in rows) / len(rows),
+            "by_kind": {k: {"cases": len(v), "not_exact": sum(r["right"] for r in v) / len(v),
+                            "effects": _count([r["effect"] for r in v])}
+                        for k, v in kinds.items()},
+            "misses": [r for r in rows if not r["right"]], "rows": rows}
+
+
+def _count(names):
+    out = {}
+    for n in names:
+        out[str(n)] = out.get(str(n), 0) + 1
+    return out
+
+
+def format_outside(result):
+    out = [f"identification study, truths outside the space: {result['cases']} cases "
+           f"(transfer matrices, noise unstated), seed {result['seed']}",
+           f"called not exact: {100 * result['not_exact']:.1f}%", "",
+           f"  {'truth':<16} {'cases':>5} {'not exact':>9}  gap effects"]
+    for k, v in result["by_kind"].items():
+        effects = ", ".join(f"{e} {c}" for e, c in sorted(v["effects"].items()))
+        out.append(f"  {k:<16} {v['cases']:>5} {100 * v['not_exact']:>8.0f}%  {effects}")
+    if result["misses"]:
+        out.append("\nmisses (called exact):")
+        out += [f"  case {r['case']}: {r['label']}: {r['model']}, p = {r['p_value']:.3g}"
+                f"{'' if r['testable'] else ' (no test)'}, gap {r['effect']}"
                 for r in result["misses"]]
     return "\n".join(out)

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from frames import KnowledgeBase, KnowledgeBaseError, SlotMissing, Trial
+from gap.localize import pure_shape_error
 from models.modal import ModalData, ModalDataError, mismatch_message, scale_mismatch
 from models.space import beam_space
 from search.evidence import within_odds
@@ -287,6 +288,23 @@ def space_net(kb):
     return discrimination_net(kb, parameters, root=root.name)
 
 
+def shape_pure_error(kb, measured, noise):
+    """The shapes' pure error free of every model of the space, when their noise level is
+    to be estimated: ``(variance, dof)`` of their residual from the span of the space's
+    beam's free-free modes (rigid ones included) at the sensors
+    (:func:`gap.localize.pure_shape_error`: any support's shapes are smooth and lie close
+    to that span); None when the noise is known or the sensors are too few."""
+    if measured.shapes is None or noise.sources["shape"] != "prior":
+        return None
+    for frame in kb:  # the first model with a beam (the root may lack its ends)
+        try:
+            beam = frame.get("beam")
+        except (SlotMissing, KnowledgeBaseError, ValueError, TypeError):
+            continue
+        return pure_shape_error(beam.bare().with_ends("free", "free"), measured)
+    return None
+
+
 class Evidence:
     """The statistical judgement (``--objective chi2``, the default): each model at its
     best fit against the measurement's noise (:mod:`search.stats`), the search ordered by
@@ -337,7 +355,8 @@ class Evidence:
         fits = [J.fit(kb[n]) for n in evaluated_models(result)]  # workers' fits: not shared
         # the answer once the noise is complete (the search's order used provisional
         # levels where they were unknown)
-        verdict = select(judge(fits, measured, noise, alpha=self.alpha))
+        verdict = select(judge(fits, measured, noise, alpha=self.alpha,
+                               pure=shape_pure_error(kb, measured, noise)))
         return self.result(verdict, kb, measured, strategy=strategy, search=result,
                            evaluations=result.evaluations, path=net_path(net, verdict.answer))
 
@@ -352,7 +371,7 @@ class Evidence:
         noise = self.noise(measured)
         J = StatisticalObjective(kb, measured, noise)
         verdict = select(judge([J.fit(kb[n]) for n in near], measured, noise,
-                               alpha=self.alpha))
+                               alpha=self.alpha, pure=shape_pure_error(kb, measured, noise)))
         kept = verdict.answer == name and verdict.passes and verdict.testable
         return kept, self.result(verdict, kb, measured, strategy=strategy,
                                  evaluations=len(near), path=[name], searched=False)

@@ -2,6 +2,7 @@
 matrices, parameters drawn off the prototypes' values, normal noise."""
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -140,13 +141,13 @@ def test_the_identification_study_subset_is_right_and_calibrated(capsys):
     json.dumps({k: v for k, v in result.items() if k != "rows"})  # JSON-clean
     # no p-value from a noise read off the same fit is reported as a test -- unless the
     # fit is rejected even at the prior's noisiest level (the prior, not the fit, then
-    # sets the noise that rejects it)
+    # sets the noise that rejects it), or its shapes were tested against their pure
+    # error (sensors enough for a basis beside the modes)
     own = [r for r in result["rows"] if r["noise_used"]["source"] == "prior"
            and r["noise_used"]["model"] == r["model"]]
     untested = [r for r in own if not r["testable"]]
     assert own and all("own residual" in r["untestable_reason"] for r in untested)
-    assert all(r["p_value"] < 0.01 for r in own if r["testable"])
-    assert len(untested) > len(own) / 2
+    assert len(untested) < len(own)  # the pure error tests most of them
     assert all(r["testable"] for r in result["rows"] if r["stated"])
 
 
@@ -207,3 +208,44 @@ def test_the_lack_of_fit_test_rejects_shapes_rougher_than_their_pure_error():
     assert lack_of_fit(misfit, noise, measured, pure) < 0.01
     assert lack_of_fit(fits, noise, measured, pure) > 0.1
     assert lack_of_fit(fits, noise, measured, None) == 1.0
+
+
+def test_truths_outside_the_space_are_not_called_exact():
+    """A seeded subset of ``tvsid id-bench --suite outside`` (the 40-case run is quoted in
+    the issue note): one truth of each kind outside the space (a tip spring, a crack, an
+    intermediate elastic support, a tip mass with rotary inertia), 3-4 modes, 1-5% noise,
+    not stated; at least three of the four are not called exact (a method that absorbs
+    the misfit into the noise calls them all exact: the crack of this seed, EI x 0.29 over
+    0.04 L under 3% noise, is one the four modes cannot tell), and the JSON says why
+    where it is no test."""
+    from tvsid.idbench import format_outside, run_outside
+
+    result = run_outside(4, seed=11)
+    print(format_outside(result))
+    assert result["not_exact"] >= 0.75
+    for r in result["rows"]:
+        assert r["testable"] or r["untestable_reason"]
+        if r["effect"] not in (None, "none", "unexplained"):  # an effect named: outside
+            assert r["outside_space"] and r["exact"] is False
+
+
+def test_the_shapes_pure_error_tests_the_answer_the_noise_was_read_off():
+    """Unstated noise, a tip-mass cantilever at 9 sensors: the level is read off the
+    answer's own residual, but its shapes are tested against their pure error (their
+    residual from the span of free-free modes, which no model of the space controls), so
+    its p-value is a test.  At 5 sensors for 4 modes no such basis is left: no test."""
+    from tvsid.modelid import identify_model
+
+    rng = np.random.default_rng(21)
+    truth = KB["cantilever_tip_mass"].get("beam").bare()
+    truth = replace(truth, youngs_modulus=1.002 * truth.youngs_modulus).with_ends(
+        "clamped", "free").with_mass(truth.length, 0.3 * truth.mass)
+    for sensors, testable in ((9, True), (5, False)):
+        x = np.linspace(0.0, truth.length, sensors)
+        md = corrupt(transfer_modal_data(truth, 4, x), 2.0, seed=int(rng.integers(1000)),
+                     distribution="normal")
+        out = identify_model(md, kb=beam_space())
+        assert out.model == "cantilever_tip_mass" and out.noise["model"] == out.model
+        assert out.testable is testable, out.untestable_reason
+        if testable:
+            assert out.p_value >= 0.01
