@@ -117,8 +117,12 @@ def executor(scheduler=None, workers=None):
             cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                    dashboard_address="127.0.0.1:0",
                                    scheduler_kwargs={"dashboard": False},
+                                   # the workers' own errors too: a task's error
+                                   # reaches this process through its future, and a
+                                   # heartbeat to a scheduler shutting down (Ctrl-C on
+                                   # a loaded machine) is no error of the command's
                                    silence_logs=logging.INFO if log.isEnabledFor(
-                                       logging.INFO) else logging.ERROR)
+                                       logging.INFO) else logging.CRITICAL)
         finally:
             if main_thread:
                 signal.signal(signal.SIGINT, interrupt)
