@@ -40,7 +40,7 @@ from scipy import stats as _st
 from .evidence import simplest
 
 __all__ = ["DEFAULT_PRIOR", "MODEL_PRECISION", "Noise", "NoisePrior", "StatsError",
-           "estimate_noise", "lack_of_fit", "noise_of", "posterior_level",
+           "estimate_noise", "known_part_test", "lack_of_fit", "noise_of", "posterior_level",
            "replicate_noise"]
 
 # the models' own numerical error in a frequency, relative, added in quadrature to every
@@ -412,6 +412,26 @@ def _split_levels(f, noise, measured, significance=0.01, ratio=2.0):
     if F < ratio**2 or _st.f.sf(F, dof_s, dof_f) >= significance:
         return None
     return var_f * dof_f, dof_f, var_s * dof_s, dof_s
+
+
+def known_part_test(f, noise, measured):
+    """The p-value of a candidate's residuals in the levels of ``noise`` that were *not*
+    estimated (a file's frequency_std beside an estimated shape level, say): their
+    chi-square on their count less the parameters' leverage in them.  None when both
+    levels were estimated, or neither, or no degree of freedom is left."""
+    src = noise.sources
+    if measured.shapes is None or (src["freq"] == "prior") == (src["shape"] == "prior"):
+        return None
+    r, _ = f.weighted(noise, measured)
+    n_f = f.e_f.size
+    lev_f, lev_s = _leverage(f, noise, measured)
+    if src["freq"] != "prior":
+        part, dof = r[:n_f], n_f - lev_f
+    else:
+        part, dof = r[n_f:], r.size - n_f - f.scales - lev_s
+    if dof < 0.5:
+        return None
+    return float(_st.chi2.sf(float(part @ part), dof))
 
 
 def lack_of_fit(f, noise, measured, pure):

@@ -41,7 +41,15 @@ from scipy import stats as _st
 from scipy.optimize import least_squares
 
 from .evidence import EQUIVALENT_ODDS, probabilities, simplest, within_odds
-from .noise import MODEL_PRECISION, Noise, StatsError, estimate_noise, lack_of_fit, noise_of
+from .noise import (
+    MODEL_PRECISION,
+    Noise,
+    StatsError,
+    estimate_noise,
+    known_part_test,
+    lack_of_fit,
+    noise_of,
+)
 from .objectives import _shapes_at, pair
 
 __all__ = ["ALPHA", "EQUIVALENT_ODDS", "MODEL_PRECISION", "NO_RESPONSE", "Candidate",
@@ -509,7 +517,9 @@ def judge(fitted, measured, noise, *, alpha=ALPHA, pure=None):
     error ``(variance, dof)``, free of every candidate; with the shapes' level estimated,
     each candidate's shapes then also take the lack-of-fit test against it
     (:func:`search.noise.lack_of_fit`), which tests even the candidate the level was read
-    off: its ``p_value`` is then that test's."""
+    off: its ``p_value`` is then that test's.  Likewise, the candidate a level was read off
+    is tested in the level that was not estimated (:func:`search.noise.known_part_test`:
+    frequencies from the file beside shapes estimated)."""
     fitted = {f.name: f for f in fitted}
     if not fitted:
         raise StatsError("no candidates to judge")
@@ -524,8 +534,12 @@ def judge(fitted, measured, noise, *, alpha=ALPHA, pure=None):
         lof = lack_of_fit(f, full, measured, pure) if pure and shapes_estimated else None
         own = here and full.model == n and f.p_value(bound, measured) >= alpha
         p = f.p_value(full, measured)
-        if own and lof is not None:  # its chi-square is no test; its shapes' misfit is
-            p, own = lof, False
+        if own:  # its chi-square is no test; its shapes' misfit against their pure
+            # error is, and so is its misfit in a level that was not estimated (Bonferroni
+            # over the two when both are at hand)
+            tests = [t for t in (lof, known_part_test(f, full, measured)) if t is not None]
+            if tests:
+                p, own = min(1.0, len(tests) * min(tests)), False
         records[n] = Judged(n, f, f.chi2(full, measured), f.dof, p, bic[n], prob[n],
                             f.std(full, measured), f.at_bound, _untestable(f, own), lof)
     return Judgement(full, alpha, records, here)

@@ -74,3 +74,24 @@ def test_without_the_prior_bound_the_same_gap_would_be_read_as_noise():
     wide = noise_of(measured, prior=NoisePrior(freq=(1e-4, 1.0)))
     j = judge([fit(Candidate("none", (), lambda v: nominal), measured, wide)], measured, wide)
     assert j["none"].p_value > 0.01 and not j["none"].testable
+
+
+def test_the_candidate_the_shape_level_was_read_off_is_tested_in_its_frequencies():
+    # frequencies from the file (0.05%), shapes unstated: the best-fitting candidate's
+    # shapes give the shape level, but its frequency 0.25% (5 of its noise) off must still
+    # fail: it passed untested, its chi-square skipped because the noise was read off it,
+    # and at the prior's noisiest shape level its whole chi-square (25 on 21) passes
+    x = np.linspace(0.0, 1.0, 7)
+    shapes = np.column_stack([np.sin((k + 1) * np.pi * x / 2) + 0.1 * x for k in range(3)])
+    rng = np.random.default_rng(4)
+    f = np.array([10.0, 40.0, 90.0])
+    measured = ModalData(f, shapes + 0.02 * rng.standard_normal(shapes.shape), x,
+                         source="m", frequency_std=5e-4 * f)
+    off = ModalData(f * np.array([1.0, 1.0025, 1.0]), shapes, x, source="off")
+    worse = ModalData(f, shapes + 0.05 * rng.standard_normal(shapes.shape), x, source="w")
+    noise = noise_of(measured)
+    fits = [fit(Candidate(n, (), lambda v, m=m: m), measured, noise)
+            for n, m in (("off", off), ("worse", worse))]
+    j = judge(fits, measured, noise)
+    assert j.noise.sources == {"freq": "file", "shape": "prior"} and j.noise.model == "off"
+    assert j["off"].testable and j["off"].p_value < 1e-3
