@@ -89,9 +89,17 @@ def test_paper_help_prints_without_a_traceback():
     assert run.returncode == 0 and "10% noise" in run.stdout and not run.stderr
 
 
+def _terminal_ctrl_c():
+    # the child starts with Ctrl-C delivered, as from a shell: an ignored SIGINT is
+    # inherited through exec, and a test process may hold it ignored for the moment a
+    # Dask cluster starts (tvsid.distributed), which made the child run to its end
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_prints_one_line_and_exits_130():
     proc = subprocess.Popen([sys.executable, "-m", "tvsid", "gap-bench", "--cases", "40"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_terminal_ctrl_c)
     time.sleep(4)  # well into the run
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=120)

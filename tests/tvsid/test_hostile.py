@@ -205,7 +205,8 @@ def test_ctrl_c_on_a_local_cluster_is_one_line(files):
     pytest.importorskip("distributed")
     cmd = [sys.executable, "-m", "tvsid", "gap-bench", "--cases", "4", "--workers", "1"]
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                         start_new_session=True, env=os.environ | {"TQDM_DISABLE": "1"})
+                         start_new_session=True, env=os.environ | {"TQDM_DISABLE": "1"},
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     time.sleep(8.0)  # the cluster is up (1 s alone, 3-5 s beside a loaded test worker)
     os.killpg(p.pid, signal.SIGINT)  # as a terminal does: the whole process group
     _, err = p.communicate(timeout=120)
