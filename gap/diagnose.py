@@ -157,11 +157,10 @@ def diagnose(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=No
     deviations), else estimated under ``noise_prior`` (a :class:`search.noise.NoisePrior`;
     default the instrument prior, :data:`search.noise.DEFAULT_PRIOR`); ``noise`` (a
     :class:`search.noise.Noise`, replicates': :func:`search.noise.replicate_noise`) is
-    used where the file and the statement give none.  Returns a
-    :class:`Diagnosis`.  ``executor`` (a concurrent.futures Executor) fits the candidates
-    concurrently.  ``library``: the
-    candidate effects (:class:`gap.Effect`; default :data:`EFFECTS`; add one's own as
-    ``EFFECTS + (mine,)``), taken from the frames of their net
+    used where the file and the statement give none.  Returns a :class:`Diagnosis`.
+    ``executor`` (a concurrent.futures Executor) fits the candidates concurrently.
+    ``library``: the candidate effects (:class:`gap.Effect`; default :data:`EFFECTS`;
+    add one's own as ``EFFECTS + (mine,)``), taken from the frames of their net
     (:func:`gap.effect_space`).  ``effects`` (names or labels) limits them.
     ``n_elements`` is the fewest elements of every FE model of the diagnosis (the
     localization's too): the mesh grows with the modes measured so that its error stays
@@ -289,10 +288,7 @@ def prepare(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=Non
         n_elements = elements_for(nominal, n, at_least=n_elements, error=MODEL_PRECISION)
     except ValueError as exc:  # a nominal past buckling has no modes to judge
         raise DiagnosisError(f"the nominal beam has no response: {exc}") from None
-    given = noise
-    noise = noise_of(measured, noise_freq, noise_shape, noise_prior)
-    if given is not None and not noise.known(measured):
-        noise = given
+    noise = noise_of(measured, noise_freq, noise_shape, noise_prior, otherwise=noise)
     pure = (pure_shape_error(nominal, measured, n_elements=n_elements)
             if not noise.known(measured) else None)
     chosen = tuple(e for e in known if effects is None or e.name in effects

@@ -224,7 +224,7 @@ def replicate_noise(measurements, *, min_mac=0.8):
     if len(ms) < 2:
         raise StatsError(f"replicates need two measurements or more, got {len(ms)}")
     first = ms[0]
-    n = min(m.n_modes for m in ms)
+    n = first.n_modes
     for m in ms[1:]:
         if m.n_modes != first.n_modes:
             raise StatsError(f"{m.source}: {m.n_modes} modes, where {first.source} has "
@@ -277,13 +277,17 @@ def replicate_noise(measurements, *, min_mac=0.8):
     return mean, noise
 
 
-def noise_of(measured, freq=None, shape=None, prior=None):
+def noise_of(measured, freq=None, shape=None, prior=None, otherwise=None):
     """The noise of ``measured``: the file's ``frequency_std`` / ``shape_std`` when it has
-    them, else the stated relative levels ``freq`` / ``shape``, else unknown (to be
-    estimated under ``prior``, a :class:`NoisePrior`, default :data:`DEFAULT_PRIOR`:
-    :func:`search.stats.judge` does it)."""
+    them, else the stated relative levels ``freq`` / ``shape``, else ``otherwise`` (a
+    :class:`Noise` from elsewhere: replicates', or one a tracker carries) when given, else
+    unknown (to be estimated under ``prior``, a :class:`NoisePrior`, default
+    :data:`DEFAULT_PRIOR`: :func:`search.stats.judge` does it)."""
     prior = DEFAULT_PRIOR if prior is None else prior
-    return replace(_noise_of(measured, freq, shape), prior=prior)
+    noise = replace(_noise_of(measured, freq, shape), prior=prior)
+    if otherwise is not None and not noise.known(measured):
+        return otherwise
+    return noise
 
 
 def _noise_of(measured, freq, shape):

@@ -663,23 +663,6 @@ def emit(result, formatter, fmt):
         _stdout(formatter(result))
 
 
-def _leave_busy_threads(code):
-    """After Ctrl-C, exit without waiting for worker threads still busy (a thread pool's
-    fits, which the interpreter would otherwise join at exit for as long as their work
-    takes: a gap-bench interrupted under load once hung past two minutes).  The main
-    thread's cleanup (journals, clusters) has run by then; nothing else is written."""
-    import threading
-
-    if any(t is not threading.main_thread() and not t.daemon and t.is_alive()
-           for t in threading.enumerate()):
-        for stream in (sys.stdout, sys.stderr):
-            try:
-                stream.flush()
-            except (OSError, ValueError):
-                pass
-        os._exit(code)
-
-
 def main(argv=None):
     parser = build_parser()
     try:
@@ -697,7 +680,6 @@ def main(argv=None):
         return 0
     except KeyboardInterrupt:
         print(f"tvsid {args.command}: interrupted", file=sys.stderr)
-        _leave_busy_threads(130)
         return 130
     except _StdoutClosed:
         _silence_stdout()

@@ -321,10 +321,7 @@ class Evidence:
         self.prior = noise_prior
 
     def noise(self, measured):
-        noise = noise_of(measured, *self.stated, self.prior)
-        if not noise.known(measured) and self.carried is not None:
-            return self.carried
-        return noise
+        return noise_of(measured, *self.stated, self.prior, otherwise=self.carried)
 
     def carry(self, identification):
         """Keep the noise estimated in ``identification`` for the measurements after it
