@@ -38,6 +38,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy import stats as _st
+from scipy.optimize import minimize_scalar
 
 from models.beam import Beam, elements_for
 from models.cache import ModelCache
@@ -132,6 +133,8 @@ class Diagnosis:
     profile: tuple | None = None
     strain_energy: tuple | None = None
     length: float | None = None
+    calibration: dict | None = None  # a change from a reference: what it fixed
+    reference: dict | None = None  # ... its file, the mode pairs used
 
     def to_dict(self):
         """The JSON object of ``tvsid gap --json`` (exactly its keys)."""
@@ -145,13 +148,19 @@ class Diagnosis:
                 "at_bound": self.at_bound, "p_value": self.p_value,
                 "evidence_only": self.evidence_only, "testable": self.testable,
                 "untestable_reason": self.untestable_reason,
-                "location_likelihood": self.location_likelihood}
+                "location_likelihood": self.location_likelihood,
+                **({} if self.calibration is None else {"calibration": self.calibration,
+                                                         "reference": self.reference})}
 
 
 def diagnose(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=None,
              alpha=ALPHA, pairs=True, n_elements=30, executor=None, effects=None,
-             library=EFFECTS, cache=None, noise_prior=None, noise=None):
+             library=EFFECTS, cache=None, noise_prior=None, noise=None, reference=None):
     """Diagnose the gap between the ``nominal`` Beam and ``measured`` ModalData.
+
+    ``reference``: a measurement (ModalData) of the structure's reference state (as built,
+    intact): the change since then is diagnosed instead, from the nominal calibrated on it
+    (:func:`gap.reference.diagnose_change`; ``noise`` is then the reference's).
 
     The noise: the file's, else ``noise_freq`` / ``noise_shape`` (relative standard
     deviations), else estimated under ``noise_prior`` (a :class:`search.noise.NoisePrior`;
@@ -169,6 +178,14 @@ def diagnose(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=No
     default).  A measurement every frequency of which lies more than a factor 2 from the
     nominal's is refused (:func:`models.modal.scale_mismatch`).
     """
+    if reference is not None:
+        from .reference import diagnose_change  # calibrates, then diagnoses the shifts
+
+        return diagnose_change(nominal, measured, reference, noise_freq=noise_freq,
+                               noise_shape=noise_shape, noise_prior=noise_prior, noise=noise,
+                               alpha=alpha, n_elements=n_elements, library=library,
+                               holdout=holdout, pairs=pairs, executor=executor,
+                               effects=effects, cache=cache)
     problem = prepare(nominal, measured, holdout=holdout, noise_freq=noise_freq,
                       noise_shape=noise_shape, alpha=alpha, pairs=pairs,
                       n_elements=n_elements, effects=effects, library=library, cache=cache,
@@ -618,6 +635,7 @@ def report(problem, localization, fits, verdict):
 # -- the steps' parts, in the order the steps above use them -------------------------------
 
 LIKELIHOOD_POINTS = 41  # positions along the beam of a location likelihood, ends included
+LIKELIHOOD_REFINE = 12  # evaluations refining each dip of it
 
 
 def _location_likelihood(problem, j, fits):
@@ -641,15 +659,25 @@ def _location_likelihood(problem, j, fits):
         def make(values, x=0.0, e=e, rest=rest):
             return e.apply(nominal, [x, values[0], *rest])
 
-        chi2 = []
-        for x in xs:
-            c = problem.candidate(name, lambda v, x=x: make(v, x), box[1:2], e.theory)
+        def chi2_at(x, name=name, box=box, make=make, t=t, e=e):
+            c = problem.candidate(name, lambda v: make(v, x), box[1:2], e.theory)
             f = fit_candidate(c, problem.measured, j.noise, seeds=[(t.values[1],)],
                               grid=True, starts=1, jacobian=False)
-            chi2.append(f.chi2(j.noise, problem.measured))
-        low = min(chi2)
-        out[name] = [[float(x), float(math.exp(-0.5 * (c - low)))] for x, c in zip(
-            xs, chi2, strict=True)]
+            return f.chi2(j.noise, problem.measured)
+
+        chi2 = [chi2_at(x) for x in xs]
+        # each dip of the grid refined to its bottom: few precise frequencies place a
+        # crack on a contour crossing far narrower than the grid's spacing
+        points = dict(zip(xs.tolist(), chi2, strict=True))
+        for i in range(1, len(xs) - 1):
+            if chi2[i] <= chi2[i - 1] and chi2[i] <= chi2[i + 1]:
+                r = minimize_scalar(chi2_at, bounds=(xs[i - 1], xs[i + 1]), method="bounded",
+                                    options={"maxiter": LIKELIHOOD_REFINE,
+                                             "xatol": 1e-3 * nominal.length})
+                points[float(r.x)] = float(r.fun)
+        low = min(points.values())
+        out[name] = [[float(x), float(math.exp(-0.5 * (c - low)))]
+                     for x, c in sorted(points.items())]
     return out
 
 

@@ -24,7 +24,8 @@ from dataclasses import dataclass, replace
 from frames import KnowledgeBase
 from search.stats import Parameter
 
-__all__ = ["EFFECTS", "FAMILIES", "Effect", "effect_space", "effects_of"]
+__all__ = ["EFFECTS", "FAMILIES", "Effect", "effect_space", "effects_of",
+           "support_flexibility"]
 
 
 def _tip(beam):
@@ -163,7 +164,10 @@ def _end_effect(beam, side):
             "free": ("free", "translational"), "sliding": ("free", "rotational")}.get(kind)
 
 
-def _support(side):
+def support_flexibility(side):
+    """The flexibility of a support at end ``side``: a clamped end made pinned on a
+    rotational spring, a pinned or free one free on a translational spring, a sliding one
+    free on a rotational spring (:func:`_end_effect`)."""
     def apply(beam, values):
         new_end, spring = _end_effect(beam, side)
         x = 0.0 if side == "left" else beam.length
@@ -222,8 +226,8 @@ def _restraint(side):
 
 
 EFFECTS = (
-    _support("left"),
-    _support("right"),
+    support_flexibility("left"),
+    support_flexibility("right"),
     _restraint("left"),
     _restraint("right"),
     _restraint("both"),

@@ -135,6 +135,7 @@ class Noise:
     guess: tuple | None = None
     prior: NoisePrior = DEFAULT_PRIOR
     interval: dict | None = None
+    count: int | None = None  # replicates averaged: their mean's noise is 1/sqrt(count)
 
     @property
     def sources(self):
@@ -273,7 +274,8 @@ def replicate_noise(measurements, *, min_mac=0.8):
                      f"({names})")
     root = math.sqrt(R)
     noise = Noise(max(s_f, 1e-12) / root, None if s_s is None else max(s_s, 1e-12) / root,
-                  "replicates", dof=float(dof_f if dof_s is None else dof_f + dof_s))
+                  "replicates", dof=float(dof_f if dof_s is None else dof_f + dof_s),
+                  count=R)
     return mean, noise
 
 

@@ -185,15 +185,37 @@ def _gap(args):
 
     with _pictures(args.plot):
         beam = read_beam(args.beam)
-        measured, noise = _measured_and_noise(args)
+        reference = None
+        if args.reference is not None:  # the replicates are the reference's
+            measured = _read_measured(args.measured, args)
+            reference, noise = _measured_and_noise(args, args.reference)
+        else:
+            measured, noise = _measured_and_noise(args)
         with executor(args.scheduler, args.workers) as ex:
             d = diagnose(beam, measured, holdout=args.holdout, noise_freq=args.noise_freq,
                          noise_shape=args.noise_shape, alpha=args.alpha, executor=ex,
-                         noise_prior=args.noise_prior, noise=noise)
+                         noise_prior=args.noise_prior, noise=noise, reference=reference)
         if args.plot:
             path = plot_diagnosis(d, args.plot)
             print(f"tvsid gap: plots written to {path}", file=sys.stderr)
     return d, format_diagnosis
+
+
+def _calibrate(args):
+    from gap.reference import calibrate
+    from models.measured.io import read_beam, write_beam
+
+    from .gapreport import format_calibration
+
+    _file_for_output(args.out, "--out", (".toml",))
+    beam = read_beam(args.beam)
+    reference, noise = _measured_and_noise(args)
+    cal = calibrate(beam, reference, noise_freq=args.noise_freq, noise_shape=args.noise_shape,
+                    noise_prior=args.noise_prior, noise=noise, alpha=args.alpha)
+    if args.out:
+        write_beam(cal.beam, args.out, calibration=cal.provenance())
+        print(f"tvsid calibrate: calibrated beam written to {args.out}", file=sys.stderr)
+    return cal, format_calibration
 
 
 def _gap_bench(args):
@@ -376,10 +398,11 @@ def _read_measured(path, args):
     return read_modal(path, band=args.band, n_modes=args.modes)
 
 
-def _measured_and_noise(args):
-    """The measurement and, with ``--replicates``, the noise of their mean
-    (:func:`search.noise.replicate_noise`; used where the file and --noise-* give none)."""
-    measured = _read_measured(args.measured, args)
+def _measured_and_noise(args, path=None):
+    """The measurement (``path``, default ``--measured``) and, with ``--replicates``,
+    the noise of their mean (:func:`search.noise.replicate_noise`; used where the file
+    and --noise-* give none)."""
+    measured = _read_measured(args.measured if path is None else path, args)
     if not getattr(args, "replicates", None):
         return measured, None
     from search.noise import StatsError, replicate_noise
@@ -528,12 +551,28 @@ def _paper_args(parser):
 def _gap_args(parser):
     parser.add_argument("--beam", required=True, help="nominal beam spec (TOML, SI units)")
     parser.add_argument("--measured", required=True, help=MEASURED)
+    parser.add_argument("--reference", default=None, metavar="REF",
+                        help="a measurement of the reference state (as built, intact): the "
+                             "nominal is calibrated on it and the change since then is "
+                             "diagnosed from the shifts (--replicates are then the "
+                             "reference's)")
     parser.add_argument("--holdout", type=_count, default=None,
                         help="held-out modes, the highest (default: a third)")
     parser.add_argument("--alpha", type=_probability, default=0.01,
                         help="significance at which a candidate's fit passes the "
                              "chi-square test (default 0.01)")
     _plot("folder for the pictures")(parser)
+
+
+def _calibrate_args(parser):
+    parser.add_argument("--beam", required=True, help="nominal beam spec (TOML, SI units)")
+    parser.add_argument("--measured", required=True, metavar="REF",
+                        help="the reference measurement: " + MEASURED)
+    parser.add_argument("--out", default=None, metavar="CALIBRATED.toml",
+                        help="write the calibrated beam spec (TOML), which gap --beam reads")
+    parser.add_argument("--alpha", type=_probability, default=0.01,
+                        help="significance at which a calibration's fit passes the "
+                             "chi-square test (default 0.01)")
 
 
 def _gap_bench_args(parser):
@@ -594,6 +633,9 @@ COMMANDS = {
     "paper": (_paper, "reproduce the paper's tables and figures", [_paper_args]),
     "gap": (_gap, "diagnose the sim-to-real gap of a nominal beam model",
             [_gap_args, _frf_args, _noise_args, _replicate_args, _dask_args]),
+    "calibrate": (_calibrate, "fit a nominal beam to a reference measurement (E, supports) "
+                              "and write it as a beam spec",
+                  [_calibrate_args, _frf_args, _noise_args, _replicate_args]),
     "gap-bench": (_gap_bench, "the blind withheld-effect suite of the diagnosis",
                   [_gap_bench_args, _dask_args]),
     "id-bench": (_id_bench, "the identification study: seeded cases of independent physics, "

@@ -6,11 +6,37 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["format_bench", "format_diagnosis", "plot_diagnosis"]
+__all__ = ["format_bench", "format_calibration", "format_diagnosis", "plot_diagnosis"]
+
+
+def format_calibration(c):
+    """``tvsid calibrate``'s text: the parameters the reference fixed, and the test."""
+    c = c.to_dict() if hasattr(c, "to_dict") else c
+    verdict = "passes" if c["passes"] else "fails"
+    test = "" if c["testable"] else f" (p is no test: {c['untestable_reason']})"
+    out = [f"calibrated on {c['source']}: {c['chosen']}, chi2 = {c['chi2']:.3g} on "
+           f"{c['dof']} dof, p = {c['p_value']:.2g}: it {verdict} at the noise{test}"]
+    for k, v in c["parameters"].items():
+        std = c["uncertainty"].get(k)
+        out.append(f"  {k}: {v:.5g}" + ("" if std is None else f" ± {std:.2g}"))
+    if c["equivalent"]:
+        out.append("  the data cannot tell it from: " + ", ".join(c["equivalent"]))
+    if c.get("sha256"):
+        out.append(f"  reference file SHA-256 {c['sha256']}")
+    from .identifyreport import format_noise
+
+    out.append(format_noise(c["noise"]))
+    return "\n".join(out)
 
 
 def format_diagnosis(d):
-    out = [f"nominal: {d.nominal}",
+    out = []
+    if d.calibration is not None:
+        pairs = ", ".join(f"{p['mode']}<-{p['reference_mode']}" for p in d.reference["pairs"])
+        out += [format_calibration(d.calibration),
+                f"the change is read on the shifts from the reference (mode <- reference "
+                f"mode: {pairs})", ""]
+    out += [f"nominal: {d.nominal}",
            f"modes: train {d.modes_used['train']}, held out {d.modes_used['heldout']}",
            f"gap before (noise units): train {d.gap_before['train']:.2f}, held out "
            + ("-" if d.gap_before["heldout"] is None else f"{d.gap_before['heldout']:.2f}"),

@@ -20,6 +20,7 @@ def format_noise(noise):
     spans = "; ".join(f"{k} 90% {100 * v['interval_90'][0]:.3g}-"
                       f"{100 * v['interval_90'][1]:.3g}%" for k, v in post.items())
     words = {"file": "from the file", "stated": "as stated",
+             "replicates": "from the replicates' scatter",
              "prior": (f"estimated from the residual of {noise.get('model')} "
                        f"({noise.get('dof') or 0:.0f} dof) under the instrument prior"
                        + (f", {spans}" if spans else ""))}

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -26,9 +27,8 @@ from frames.files import atomic_write
 from ..modal import ModalData, ModalDataError
 from .uff import UFF_SUFFIXES, node_positions, read_sets, regular_file
 
-__all__ = ["UFF_SUFFIXES", "read_beam", "read_json", "read_modal", "read_uff", "write_json",
-           "write_modal",
-           "write_uff"]
+__all__ = ["UFF_SUFFIXES", "read_beam", "read_json", "read_modal", "read_uff", "write_beam",
+           "write_json", "write_modal", "write_uff"]
 
 def read_modal(path, **options):
     """Read modal data from a UFF (``.uff``, ``.unv``) or JSON (``.json``) file.
@@ -243,22 +243,33 @@ def write_uff(modal, path, *, node_numbers=None):
 
 
 BEAM_KEYS = {"length", "width", "height", "youngs_modulus", "density", "poisson_ratio",
-             "left", "right"}
+             "left", "right", "axial_load", "attachments", "segments"}
 UNITS = {"length": "m", "width": "m", "height": "m", "youngs_modulus": "Pa",
-         "density": "kg/m^3", "poisson_ratio": "dimensionless"}
+         "density": "kg/m^3", "poisson_ratio": "dimensionless", "axial_load": "N, tension +"}
+# the tables a beam spec may hold beside its numbers: point attachments and segments, each
+# key in SI (what a calibration writes: a support made a spring)
+PARTS = {"attachments": ({"position": "m", "mass": "kg", "rotary_inertia": "kg m^2",
+                          "translational": "N/m", "rotational": "N m/rad"}, {"position"}),
+         "segments": ({"start": "m", "end": "m", "stiffness_factor": "dimensionless",
+                       "mass_factor": "dimensionless"}, {"start", "end"})}
 
 
 def read_beam(path):
-    """A :class:`models.beam.Beam` from a TOML beam spec (DESIGN.md, SI units)."""
+    """A :class:`models.beam.Beam` from a TOML beam spec (DESIGN.md, SI units); its
+    optional ``[[beam.attachments]]`` and ``[[beam.segments]]`` tables (a calibrated
+    beam's support springs) and ``axial_load``.  A ``[calibration]`` table (where a
+    calibration came from) is the file's record and is not read into the beam."""
     import tomllib
 
-    from ..beam import Beam
+    from ..beam import Attachment, Beam, Segment
 
     path = Path(path)
     data = _parse(path, tomllib.loads, "TOML")
     spec = data.get("beam")
     if not isinstance(spec, dict):
         raise ModalDataError(f"{path}: expected a [beam] table")
+    if "calibration" in data and not isinstance(data["calibration"], dict):
+        raise ModalDataError(f"{path}: calibration must be a table ([calibration])")
     unknown = set(spec) - BEAM_KEYS
     if unknown:
         raise ModalDataError(f"{path}: unknown [beam] keys {sorted(unknown)}; expected some of "
@@ -266,6 +277,8 @@ def read_beam(path):
     missing = {"length", "width", "height", "youngs_modulus", "density"} - set(spec)
     if missing:
         raise ModalDataError(f"{path}: [beam] lacks {sorted(missing)}")
+    spec = dict(spec)
+    parts = {name: _parts(path, name, spec.pop(name, [])) for name in PARTS}
     for key, value in spec.items():
         if key in ("left", "right"):
             if not isinstance(value, str):
@@ -275,7 +288,84 @@ def read_beam(path):
             raise ModalDataError(f"{path}: [beam] {key} must be a number ({UNITS[key]}), got "
                                  f"{json.dumps(value, default=str)}")
     try:
-        beam = Beam(**spec)
+        beam = Beam(**spec, attachments=tuple(Attachment(**a) for a in parts["attachments"]),
+                    segments=tuple(Segment(**g) for g in parts["segments"]))
     except (TypeError, ValueError) as exc:
         raise ModalDataError(f"{path}: {exc}") from None
     return beam
+
+
+def _parts(path, name, tables):
+    """The ``[[beam.NAME]]`` tables checked: known keys, numbers, the required ones."""
+    keys, required = PARTS[name]
+    if not isinstance(tables, list) or not all(isinstance(t, dict) for t in tables):
+        raise ModalDataError(f"{path}: [beam] {name} must be tables ([[beam.{name}]])")
+    for i, t in enumerate(tables, 1):
+        where = f"{path}: [[beam.{name}]] number {i}"
+        if set(t) - set(keys):
+            raise ModalDataError(f"{where}: unknown keys {sorted(set(t) - set(keys))}; "
+                                 f"expected some of {sorted(keys)}")
+        if required - set(t):
+            raise ModalDataError(f"{where}: lacks {sorted(required - set(t))}")
+        for k, v in t.items():
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise ModalDataError(f"{where}: {k} must be a finite number ({keys[k]}), got "
+                                     f"{json.dumps(v, default=str)}")
+    return tables
+
+
+def write_beam(beam, path, *, calibration=None):
+    """Write ``beam`` as a TOML beam spec that :func:`read_beam` reads back (its
+    attachments and segments as tables), atomically; ``calibration``: a flat dict of
+    where the values came from (strings and numbers; nested dicts as sub-tables),
+    written as the ``[calibration]`` table."""
+    lines = ["# a beam spec (SI units), written by tvsid", "[beam]"]
+    for key in ("length", "width", "height", "youngs_modulus", "density", "poisson_ratio"):
+        lines.append(f"{key} = {_toml(getattr(beam, key))}")
+    lines += [f"left = {_toml(beam.left)}", f"right = {_toml(beam.right)}"]
+    if beam.axial_load:
+        lines.append(f"axial_load = {_toml(beam.axial_load)}")
+    for name, items in (("attachments", beam.attachments), ("segments", beam.segments)):
+        for item in items:
+            lines += ["", f"[[beam.{name}]]"]
+            lines += [f"{k} = {_toml(getattr(item, k))}" for k in PARTS[name][0]
+                      if k in PARTS[name][1] or getattr(item, k) != (
+                          1.0 if k.endswith("factor") else 0.0)]
+    if calibration:
+        lines += ["", *_table("calibration", calibration)]
+
+    def write(tmp):
+        Path(tmp).write_text("\n".join(lines) + "\n", encoding="utf-8")
+
+    atomic_write(Path(path), write, error=ModalDataError)
+
+
+def _table(name, data):
+    flat = [f"{_key(k)} = {_toml(v)}" for k, v in data.items() if not isinstance(v, dict)]
+    out = [f"[{name}]", *flat]
+    for k, v in data.items():
+        if isinstance(v, dict):
+            out += ["", *_table(f"{name}.{_key(k)}", v)]
+    return out
+
+
+def _key(k):
+    return k if re.fullmatch(r"[A-Za-z0-9_-]+", k) else json.dumps(k)
+
+
+def _toml(v):
+    """A TOML value: a float as Python writes it (valid TOML), a string JSON-quoted (a
+    TOML basic string), a bool, a list of these."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int | float):
+        if not math.isfinite(v):
+            raise ModalDataError(f"cannot write the non-finite number {v!r} to a beam spec")
+        return repr(float(v))
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, list | tuple):
+        return "[" + ", ".join(_toml(x) for x in v) + "]"
+    if v is None:
+        raise ModalDataError("cannot write None to a beam spec (TOML has no null)")
+    return json.dumps(str(v))
