@@ -44,7 +44,7 @@ from models.beam import Beam, elements_for
 from models.cache import ModelCache
 from models.modal import ModalData, aliased_modes, mismatch_message, scale_mismatch
 from models.sensitivity import modal_sensitivities
-from search.evidence import within_odds
+from search.evidence import EQUIVALENT_ODDS, within_odds
 from search.noise import MODEL_PRECISION, Noise, lack_of_fit, noise_of
 from search.stats import ALPHA, Candidate, Fitted, Judgement, from_unit, respond
 from search.stats import fit as fit_candidate
@@ -90,7 +90,9 @@ class Diagnosis:
     - ``effect``: the vocabulary's name (``none``, ``unexplained``, an effect or ``a+b``);
       ``location`` (m) where it acts, ``parameters`` its fitted values (SI, by name; an
       end effect's ``end``), ``uncertainty`` their standard errors, ``location_interval``
-      a two-sigma interval of a located effect's position, ``at_bound`` whether a
+      a two-sigma interval of a located effect's position, ``location_alternatives`` the
+      mirrored positions (m) the data cannot tell from it (a crack at x and at L - x of
+      a beam whose ends are alike: within posterior odds 10), ``at_bound`` whether a
       parameter ended at its bound;
     - ``shrink_heldout``: 1 - held-out gap after / before;
     - ``ranking``: every candidate, most probable first: ``effect`` (label),
@@ -122,6 +124,7 @@ class Diagnosis:
     probabilities: dict = field(default_factory=dict)
     uncertainty: dict = field(default_factory=dict)
     location_interval: list | None = None
+    location_alternatives: list = field(default_factory=list)
     at_bound: bool = False
     p_value: float | None = None
     evidence_only: bool = False
@@ -145,6 +148,7 @@ class Diagnosis:
                 "ranking": self.ranking, "noise": self.noise,
                 "probabilities": self.probabilities, "equivalent": self.equivalent,
                 "uncertainty": self.uncertainty, "location_interval": self.location_interval,
+                "location_alternatives": self.location_alternatives,
                 "at_bound": self.at_bound, "p_value": self.p_value,
                 "evidence_only": self.evidence_only, "testable": self.testable,
                 "untestable_reason": self.untestable_reason,
@@ -624,7 +628,8 @@ def report(problem, localization, fits, verdict):
             x, s = rec.values[located[0]], rec.std[located[0]]
             interval = [max(0.0, x - 2 * s), min(problem.nominal.length, x + 2 * s)]
         extra = dict(parameters=parameters, location=t.location, beam=t.beam,
-                     uncertainty=rec.std, location_interval=interval)
+                     uncertainty=rec.std, location_interval=interval,
+                     location_alternatives=_mirrored(problem, t, rec, j))
     return Diagnosis(**{"parameters": {}, "location": None, **common, **extra},
                      effect=verdict.effect, gap_after={"train": after[0], "heldout": after[1]},
                      shrink_heldout=shrink, at_bound=bool(rec.at_bound),
@@ -679,6 +684,31 @@ def _location_likelihood(problem, j, fits):
         out[name] = [[float(x), float(math.exp(-0.5 * (c - low)))]
                      for x, c in sorted(points.items())]
     return out
+
+
+def _mirrored(problem, trained, rec, j):
+    """The mirrored position of a located single effect, refitted there, when the data
+    cannot tell it from the fit (its chi-square within 2 ln of the posterior odds
+    :data:`search.evidence.EQUIVALENT_ODDS`: the same parameters, so the same penalty);
+    on a beam whose ends are alike a crack at x and at L - x give one spectrum, and
+    noisy shapes may not tell them apart either.  [] otherwise."""
+    nominal = problem.nominal
+    if len(trained.effects) != 1 or not trained.effects[0].located or \
+            nominal.left != nominal.right:
+        return []
+    x = trained.location
+    if abs(nominal.length - 2 * x) < 0.1 * nominal.length:
+        return []  # mid-span: its own mirror
+    values = list(rec.fitted.values[p.name] for p in trained.parameters(nominal))
+    values[0] = nominal.length - x
+    mirror = replace(trained, values=tuple(values), beam=trained.apply(nominal, values))
+    f = _refit(problem, mirror)
+    if abs(f.values[rec.fitted.parameters[0].name] - (nominal.length - x)) > \
+            0.1 * nominal.length:
+        return []  # the refit went back to the first position
+    chi2 = f.chi2(j.noise, problem.measured)
+    return [float(f.values[rec.fitted.parameters[0].name])] \
+        if chi2 - rec.chi2 < 2 * math.log(EQUIVALENT_ODDS) else []
 
 
 def _split(measured, holdout):

@@ -48,7 +48,7 @@ from models.transfer import transfer_modal_data
 from .bench import tapered
 from .diagnose import diagnose
 
-__all__ = ["Case", "cases", "format_independent", "run_independent"]
+__all__ = ["Case", "cases", "format_independent", "run_independent", "score"]
 
 MATERIALS = {"aluminium": (69e9, 2700.0), "brass": (100e9, 8500.0),
              "titanium": (114e9, 4430.0), "steel": (205e9, 7850.0)}
@@ -244,18 +244,30 @@ def run_case(case, executor=None):
     noise = ({"noise_freq": case.noise_freq, "noise_shape": case.noise_shape}
              if case.stated else {})
     d = diagnose(case.nominal, measured, executor=executor, **noise)
-    # right: the answer, or -- when the answer is an effect -- one the data cannot tell
-    # from it, is the expected effect or its physical equivalent
+    return {"case": case.index, "family": case.family, "label": case.label,
+            "differs": case.differs, "expected": case.expected, "stated": case.stated,
+            **score(d, case, case.expected != "none" and hidden(case, exact))}
+
+
+def score(d, case, hidden):
+    """Whether Diagnosis ``d`` is right for ``case`` (its ``expected``, ``also``,
+    ``location`` and ``nominal``): the answer -- or, when the answer is an effect, one the
+    data cannot tell from it -- is the expected effect or its physical equivalent, a
+    located one within 0.1 L; ``none`` is right too when the noise ``hidden`` the
+    effect.  Returns the row's answer columns."""
     named = [d.effect]
     if d.effect not in ("none", "unexplained"):
         named += ["+".join(p.split("@")[0] for p in e.split("+")) for e in d.equivalent]
     accepted = {_names(case.expected), *(_names(a) for a in case.also)}
-    if case.expected != "none" and hidden(case, exact):
+    if hidden:
         accepted.add(_names("none"))
     right = any(_names(n) in accepted for n in named)
     loc_err = None
     if right and case.location is not None and d.effect in LOCATED and d.location is not None:
-        loc_err = abs(d.location - case.location) / case.nominal.length
+        # a mirrored position the diagnosis says the data cannot tell from it counts
+        loc_err = min(abs(x - case.location) for x in [d.location,
+                                                       *d.location_alternatives]) \
+            / case.nominal.length
         right = loc_err <= 0.1
     prob = None
     if d.effect == "none":
@@ -264,9 +276,7 @@ def run_case(case, executor=None):
         prob = max((v for k, v in d.probabilities.items()
                     if _names("+".join(p.split("@")[0] for p in k.split("+")))
                     == _names(d.effect)), default=None)
-    return {"case": case.index, "family": case.family, "label": case.label,
-            "differs": case.differs, "expected": case.expected, "predicted": d.effect,
-            "equivalent": d.equivalent, "right": bool(right), "stated": case.stated,
+    return {"predicted": d.effect, "equivalent": d.equivalent, "right": bool(right),
             "probability": prob, "location_error": loc_err,
             "shrink_heldout": d.shrink_heldout, "noise": d.noise, "p_value": d.p_value,
             "testable": d.testable, "untestable_reason": d.untestable_reason,

@@ -228,22 +228,33 @@ def _gap_bench(args):
     from .distributed import executor
     from .gapreport import format_bench
 
-    if args.suite == "independent":
-        from gap.independent import format_independent, run_independent
+    if args.baseline is not None and args.suite != "reference":
+        raise UsageError(f"--baseline {args.baseline}: only the reference suite has one "
+                         f"(--suite reference)")
+    if args.suite in ("independent", "reference"):
+        if args.suite == "independent":
+            from gap.independent import format_independent as text
+            from gap.independent import run_independent as run
 
-        n = args.cases or 44
+            n = args.cases or 44
+        else:
+            from functools import partial
+
+            from gap.refbench import format_reference as text
+            from gap.refbench import run_reference
+
+            n = args.cases or 42
+            run = partial(run_reference, baseline=args.baseline == "updating")
         bar = tqdm(total=n, desc="tvsid gap-bench", unit="case", file=sys.stderr,
                    disable=None)
         with executor(args.scheduler, args.workers) as ex:
             if ex is None:
                 with ThreadPoolExecutor(2) as pool:
-                    result = run_independent(n, args.seed, executor=pool,
-                                             progress=lambda r: bar.update(1))
+                    result = run(n, args.seed, executor=pool, progress=lambda r: bar.update(1))
             else:
-                result = run_independent(n, args.seed, executor=ex,
-                                         progress=lambda r: bar.update(1))
+                result = run(n, args.seed, executor=ex, progress=lambda r: bar.update(1))
         bar.close()
-        return result, format_independent
+        return result, text
     total = min(args.cases or len(cases()), len(cases()))
     bar = tqdm(total=total, desc="tvsid gap-bench", unit="case", file=sys.stderr,
                disable=None)
@@ -322,6 +333,16 @@ def _track(args):
                "noise_prior": args.noise_prior,
                "kind": args.objective, "alpha": args.alpha,
                "read": partial(read_modal, band=args.band, n_modes=args.modes)}
+    if args.reference is not None and args.reference_epochs:
+        raise UsageError("--reference and --reference-epochs: give one reference")
+    if args.reference is not None:
+        options["reference"] = args.reference
+    if args.reference_epochs:
+        if args.reference_epochs >= min(len(s) for s in streams):
+            raise UsageError(f"--reference-epochs {args.reference_epochs}: a stream has only "
+                             f"{min(len(s) for s in streams)} files, and some must follow "
+                             f"the reference")
+        options["reference_epochs"] = args.reference_epochs
     several = len(streams) > 1
     held = []  # skip messages, held until an epoch succeeds (none may: then one line)
 
@@ -344,7 +365,9 @@ def _track(args):
             with tqdm.external_write_mode(file=sys.stdout):
                 _stdout(f"{who}{rec['epoch']:>3} {Path(path).name:<30} {rec['model']:<24} "
                         f"J={rec['J']:.4g}{p} C={rec['evaluations']} "
-                        f"{'searched' if rec['searched'] else 'kept'}")
+                        f"{'searched' if rec['searched'] else 'kept'}"
+                        + ("  (reference)" if rec.get("reference") else "")
+                        + (f"  change: {rec['change']['effect']}" if rec.get("change") else ""))
 
     def flush():
         for line in held:
@@ -576,13 +599,19 @@ def _calibrate_args(parser):
 
 
 def _gap_bench_args(parser):
-    parser.add_argument("--suite", default="independent", choices=["independent", "library"],
+    parser.add_argument("--suite", default="independent",
+                        choices=["independent", "reference", "library"],
                         help="independent: truths of another form than every candidate, "
                              "parameters drawn, noise stated and estimated (default); "
-                             "library: the effects at set strengths and places")
+                             "reference: changes diagnosed from a measured reference state, "
+                             "beside the nominal alone; library: the effects at set "
+                             "strengths and places")
+    parser.add_argument("--baseline", default=None, choices=["updating"],
+                        help="reference suite: run sensitivity-based model updating (element "
+                             "stiffness factors, Tikhonov, GCV) side by side")
     parser.add_argument("--cases", type=_count, default=None,
-                        help="how many cases (independent: default 44; library: a seeded "
-                             "subset, default all)")
+                        help="how many cases (independent: default 44; reference: 42; "
+                             "library: a seeded subset, default all)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the noise and the subset")
 
 
@@ -596,6 +625,13 @@ def _track_args(parser):
                              "tvsid-track.jsonl; with several streams, NAME-STREAM.jsonl)")
     parser.add_argument("--resume", action="store_true",
                         help="continue after the journal's last complete record")
+    parser.add_argument("--reference", default=None, metavar="REF",
+                        help="a measurement of the reference state: its model is calibrated "
+                             "on it and every epoch is diagnosed as a change from it")
+    parser.add_argument("--reference-epochs", type=_count, default=None, metavar="N",
+                        help="the first N epochs are the reference state (replicates: their "
+                             "scatter gives the noise); every later one is diagnosed as a "
+                             "change from them")
     _threshold("the current model is kept")(parser)
 
 

@@ -72,6 +72,8 @@ def format_diagnosis(d):
     if d.location_interval:
         lo, hi = d.location_interval
         out.append(f"  location interval (2 standard errors): {lo:.4g}-{hi:.4g} m")
+    for x in d.location_alternatives:
+        out.append(f"  or at the mirrored {x:.4g} m: the data cannot tell the two apart")
     if d.at_bound:
         out.append("  the fit ends on a bound of the effect's physical range: read it as a "
                    "limit, not a value")

@@ -280,8 +280,15 @@ class Tracker:
 
     def __init__(self, space="beam", *, threshold=DEFAULT_THRESHOLD, strategy="best-first",
                  journal=None, resume=False, noise_freq=None, noise_shape=None,
-                 run=None, executor=None, kind="chi2", alpha=ALPHA, noise_prior=None):
+                 run=None, executor=None, kind="chi2", alpha=ALPHA, noise_prior=None,
+                 reference=None, reference_epochs=None):
         threshold = DEFAULT_THRESHOLD if threshold is None else threshold
+        if reference is not None and reference_epochs:
+            raise ValueError("a reference measurement or reference epochs, not both")
+        self.reference, self.reference_epochs = reference, reference_epochs or 0
+        self.noise_prior = noise_prior
+        self.change = None  # (nominal beam, reference ModalData, its Noise, Calibration)
+        self._reference_seen = []  # the reference epochs' measurements, in order
         self.space, self.threshold, self.strategy = space, threshold, strategy
         self.kind, self.alpha = kind, alpha
         self.executor = executor
@@ -312,6 +319,8 @@ class Tracker:
                                        f"{space!r}")
                 self._adopt(last["model"], last.get("added_mass"))
                 self._resume_noise(good)
+        if reference is not None:  # the reference state: identified, then calibrated on
+            self._calibrate([reference])
 
     def _resume_noise(self, good):
         """The estimated noise a journal's earlier epochs carried."""
@@ -331,10 +340,55 @@ class Tracker:
                 return
 
     def header(self, **run):
-        """The journal header of this tracker's run (``run``: streams, files, ...)."""
+        """The journal header of this tracker's run (``run``: streams, files, the
+        reference file, ...)."""
+        extra = {"reference_epochs": self.reference_epochs} if self.reference_epochs else {}
         return {"tvsid_journal": FORMAT, **run, "space": str(self.space),
                 "strategy": self.strategy, "objective": self.kind, "alpha": self.alpha,
-                "threshold": self.threshold, **self.noise}
+                "threshold": self.threshold, **self.noise, **extra}
+
+    def _calibrate(self, measurements):
+        """The reference state fixed: its measurements (replicates when several: their
+        mean, with the noise of their scatter) identified in the space, the model's beam
+        calibrated on them (:func:`gap.reference.calibrate`); the Calibration."""
+        from gap.reference import calibrate
+        from search.noise import replicate_noise
+
+        ref, noise = (measurements[0], None) if len(measurements) == 1 else \
+            replicate_noise(measurements)
+        if self.current is None or len(measurements) > 1 or self.reference is not None:
+            res = identify(ref, self.space, strategy=self.strategy, kb=self.kb,
+                           executor=self.executor, objective=self.objective, alpha=self.alpha,
+                           diagnose_gap=False, **self.noise)
+            nominal = res.apriori_beam
+            if self.current is None:
+                self._adopt(res.model, res.added_mass)
+        else:
+            nominal = self.current.beam(self.kb)
+        cal = calibrate(nominal, ref, noise=noise, alpha=self.alpha,
+                        noise_prior=self.noise_prior, noise_freq=self.noise["noise_freq"],
+                        noise_shape=self.noise["noise_shape"])
+        self.change = (nominal, ref, noise, cal)
+        return cal
+
+    def prime(self, measurements):
+        """The reference epochs of a resumed run, read again (the journal holds what they
+        gave, not the measurements): the calibration made again from them."""
+        if self.reference_epochs and len(measurements) >= self.reference_epochs:
+            self._calibrate(list(measurements)[:self.reference_epochs])
+
+    def _changed(self, measured):
+        """The change of ``measured`` since the reference, as an epoch records it."""
+        from gap import diagnose
+
+        nominal, ref, noise, _ = self.change
+        d = diagnose(nominal, measured, reference=ref, noise=noise, alpha=self.alpha,
+                     noise_prior=self.noise_prior, noise_freq=self.noise["noise_freq"],
+                     noise_shape=self.noise["noise_shape"], executor=self.executor).to_dict()
+        return {k: d[k] for k in ("effect", "location", "location_interval", "parameters",
+                                  "uncertainty", "probabilities", "equivalent", "p_value",
+                                  "testable", "untestable_reason", "location_likelihood",
+                                  "noise")}
 
     def __enter__(self):
         return self
@@ -402,6 +456,16 @@ class Tracker:
             record["source"] = source
         if truth is not None:
             record["truth"] = getattr(truth, "label", None)
+        epoch = record["epoch"]
+        if self.reference_epochs and epoch <= self.reference_epochs:
+            self._reference_seen.append(measured)
+            record["reference"] = True
+            if epoch == self.reference_epochs:
+                record["calibration"] = self._calibrate(self._reference_seen).to_dict()
+        elif self.change is not None:
+            if self.reference is not None and epoch == 1:
+                record["calibration"] = self.change[3].to_dict()
+            record["change"] = self._changed(measured)
         return self._record(record)
 
     def skip(self, file, reason, *, status="unreadable", source=None):
@@ -444,7 +508,7 @@ def _plain(x):
 
 
 def track_files(files, *, read, journal=None, resume=False, executor=None, on_epoch=None,
-                on_resume=None, streams=None, **options):
+                on_resume=None, streams=None, reference=None, **options):
     """Track one structure through its measurement ``files`` (in order); its records.
 
     ``read(path)`` gives the ModalData of a file.  An unreadable file is recorded as
@@ -452,7 +516,10 @@ def track_files(files, *, read, journal=None, resume=False, executor=None, on_ep
     epoch with its reason; the run goes on.  When no file could be read at all, a
     ``UsageError`` says so (and a journal this run created is removed).  ``options`` go
     to :class:`Tracker`; ``streams`` (the folders given) go into
-    the journal's header with every file's size and hash.  A module-level function, so a
+    the journal's header with every file's size and hash; so does ``reference`` (a file
+    of the reference state: every epoch is then diagnosed as a change from it,
+    ``reference_epochs=N`` in ``options``: from the first N epochs).  A module-level
+    function, so a
     whole structure can be one task on a Dask worker (the journal is then written where
     the worker runs).  ``on_epoch(record, path)`` is called after each epoch, and
     ``on_resume(done, total)`` once when a journal is continued after ``done`` epochs.
@@ -464,10 +531,15 @@ def track_files(files, *, read, journal=None, resume=False, executor=None, on_ep
     files = [Path(f) for f in files]
     identities = [file_identity(f) for f in files]
     run = {"streams": [str(Path(s).resolve()) for s in streams or []], "files": identities}
+    if reference is not None:
+        run["reference"] = file_identity(reference)
+        options["reference"] = read(Path(reference))
     tracker = Tracker(executor=executor, journal=journal, resume=resume, run=run, **options)
     out, reasons = [], []
     if tracker.done and on_resume is not None:
         on_resume(tracker.done, len(files))
+    if tracker.done and tracker.reference_epochs:  # the calibration made again
+        tracker.prime([read(f) for f in files[:min(tracker.done, tracker.reference_epochs)]])
     with tracker:
         for path, source in list(zip(files, identities, strict=True))[tracker.done:]:
             try:
