@@ -25,8 +25,8 @@ both measurements': per mode, the relative variances added (a level known for on
 the two is taken for the other: one instrument); unknown, it is estimated under the
 instrument prior widened by sqrt(2) (a difference of two measurements).  The diagnosis
 (:func:`gap.diagnose`) then runs on the calibrated beam, with each end the calibration
-made a spring free to stiffen or loosen (``support_flexibility`` there takes the
-spring's new stiffness).
+made springs free to stiffen or loosen (``support_flexibility`` there: a factor on each
+of its springs).
 
 Reference and measurement must be of one structure: the same sensors, the same ends
 (an end that stands still in one and moves in the other), a fundamental within a factor
@@ -229,32 +229,36 @@ def _beam_dict(beam):
 def change_library(calibration, library=EFFECTS):
     """The candidate effects of a change from a calibrated reference: the library's,
     with each end the calibration made springs free to change their stiffness
-    (``support_flexibility`` there: a factor from 1e-3 to 1e2 on the calibrated springs)
+    (``support_flexibility`` there: a factor from 1e-3 to 1e2 on each calibrated spring)
     instead of the nominal end's effects, which no longer apply to it."""
     sprung = {e.where for e in calibration.effects if e.where in ("left", "right")}
     out = [e for e in library if not (e.where in sprung or (e.where == "both" and sprung))]
     for side in ("left", "right"):
         if side in sprung:
             x = 0.0 if side == "left" else calibration.beam.length
-            out.append(_respring(side, x, getattr(calibration.beam, side)))
+            kt, kr = calibration.beam.end_attachment(side)[:2]
+            kinds = tuple(k for k, v in (("translational", kt), ("rotational", kr)) if v)
+            out.append(_respring(side, x, getattr(calibration.beam, side), kinds))
     return tuple(out)
 
 
-def _respring(side, x, end):
-    """The calibrated springs of an end (at ``x``) scaled by a factor: a support
-    loosened or tightened since the reference."""
+def _respring(side, x, end, kinds):
+    """The calibrated springs of an end (at ``x``; ``kinds``: "translational",
+    "rotational" or both) each scaled by a factor of its own: a support loosened or
+    tightened since the reference (a clamp's two springs need not change alike)."""
     def apply(beam, values):
         at = [a for a in beam.attachments if a.position == x and not a.mass
               and (a.translational or a.rotational)]
-        kept = tuple(a for a in beam.attachments if a not in at)
-        out = replace(beam, attachments=kept)
+        out = replace(beam, attachments=tuple(a for a in beam.attachments if a not in at))
+        factor = dict(zip(kinds, values, strict=True))
         for a in at:
-            out = out.with_spring(x, translational=a.translational * values[0],
-                                  rotational=a.rotational * values[0])
+            out = out.with_spring(x, translational=a.translational * factor.get(
+                "translational", 1.0), rotational=a.rotational * factor.get("rotational", 1.0))
         return out
 
-    return Effect("support_flexibility", "boundary", side, ("factor on the springs",),
-                  lambda b: [(1e-3, 1e2)], (True,), apply,
+    return Effect("support_flexibility", "boundary", side,
+                  tuple(f"factor on the {k} spring" for k in kinds),
+                  lambda b: [(1e-3, 1e2)] * len(kinds), (True,) * len(kinds), apply,
                   applies=lambda b: getattr(b, side) == end)
 
 

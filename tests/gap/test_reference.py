@@ -106,7 +106,7 @@ def test_a_loosened_clamp_is_a_support_flexibility_with_its_factor():
     d = diagnose(NOMINAL, _measure(loose, x, 2, "now"), reference=_measure(truth, x, 1, "ref"),
                  noise_freq=0.003, noise_shape=0.03)
     assert d.effect == "support_flexibility" and d.location == 0.0
-    assert 0.15 < d.parameters["factor on the springs"] < 0.35
+    assert 0.15 < d.parameters["factor on the rotational spring"] < 0.35
 
 
 def test_two_frequency_shifts_give_a_location_likelihood_at_the_crack():

@@ -7,12 +7,11 @@ import json
 import numpy as np
 
 from models.beam import Beam
-from models.measured.io import read_modal, write_modal
+from models.measured.io import write_modal
 from models.modal import corrupt
 from models.space import PAPER_BEAM, SENSOR_FRACTIONS
 from models.transfer import transfer_modal_data
 from tvsid.cli import main
-from tvsid.tracker import track_files
 
 # the paper's beam as built: E 3% above the handbook's, its clamp a rotational spring
 BASE = Beam(**(PAPER_BEAM | {"youngs_modulus": PAPER_BEAM["youngs_modulus"] * 1.03}))
@@ -32,11 +31,13 @@ def _stream(folder):
     return sorted(folder.glob("e*.json"))
 
 
-def test_reference_epochs_calibrate_and_later_epochs_are_changes(tmp_path):
-    files = _stream(tmp_path / "s")
+def test_reference_epochs_calibrate_and_later_epochs_are_changes(tmp_path, capsys):
+    _stream(tmp_path / "s")
     journal = tmp_path / "j.jsonl"
-    recs = track_files(files, read=read_modal, journal=journal, streams=[tmp_path / "s"],
-                       reference_epochs=2)
+    rc = main(["track", "--stream", str(tmp_path / "s"), "--reference-epochs", "2",
+               "--journal", str(journal), "--json"])
+    assert rc == 0
+    recs = [json.loads(s) for s in capsys.readouterr().out.splitlines()]
     assert [r.get("reference", False) for r in recs] == [True, True, False]
     lines = [json.loads(s) for s in journal.read_text().splitlines()]
     assert lines[0]["reference_epochs"] == 2
