@@ -45,7 +45,7 @@ from models.cache import ModelCache
 from models.modal import ModalData, aliased_modes, mismatch_message, scale_mismatch
 from models.sensitivity import modal_sensitivities
 from search.evidence import EQUIVALENT_ODDS, within_odds
-from search.noise import MODEL_PRECISION, Noise, lack_of_fit, noise_of
+from search.noise import MODEL_PRECISION, Noise, discrepancy_of, lack_of_fit, noise_of
 from search.stats import ALPHA, Candidate, Fitted, Judgement, from_unit, respond
 from search.stats import fit as fit_candidate
 from search.stats import judge as judge_fits
@@ -285,7 +285,7 @@ class Problem:
 
 def prepare(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=None,
             alpha=ALPHA, pairs=True, n_elements=30, effects=None, library=EFFECTS,
-            cache=None, noise_prior=None, noise=None):
+            cache=None, noise_prior=None, noise=None, discrepancy=True):
     """The :class:`Problem` of a diagnosis, or DiagnosisError for inputs it cannot use:
     the effects known, the noise levels positive, the sensors on the beam, enough modes
     to hold some out, the nominal beam measured (:func:`check_nominal`)."""
@@ -310,6 +310,10 @@ def prepare(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=Non
     except ValueError as exc:  # a nominal past buckling has no modes to judge
         raise DiagnosisError(f"the nominal beam has no response: {exc}") from None
     noise = noise_of(measured, noise_freq, noise_shape, noise_prior, otherwise=noise)
+    if discrepancy and noise.sources["freq"] != "prior" and noise.discrepancy is None:
+        # the nominal beam theory's own error, estimated beside a known noise (with the
+        # noise estimated, its level absorbs it: the two are one variance then)
+        noise = replace(noise, discrepancy=discrepancy_of(nominal, measured.frequencies_hz))
     pure = (pure_shape_error(nominal, measured, n_elements=n_elements)
             if not noise.known(measured) else None)
     chosen = tuple(e for e in known if effects is None or e.name in effects
@@ -826,8 +830,11 @@ def _passes(problem, j, fits, name):
     if noise.sources["shape"] == "prior" and lack_of_fit(
             full, noise, problem.measured, problem.pure) < alpha:
         return False
-    # the noise read off this fit, and the prior cannot reject it: no test of its own
-    own = j.estimated_here and noise.model == name and not j[name].testable
+    # the noise (or the model discrepancy) read off this fit, and the prior cannot
+    # reject it: no test of its own
+    read_off = (j.estimated_here and noise.model == name) or (
+        noise.discrepancy is not None and noise.discrepancy.model == name)
+    own = read_off and not j[name].testable
     test_chow = noise.estimated and problem.held and name != "none"
     if own and not test_chow:
         return True
@@ -943,6 +950,8 @@ def _hopeless(problem, at_train):
     noise = problem.noise
     if not noise.known(problem.measured):
         return False
+    if noise.discrepancy is not None:  # at the largest discrepancy the priors allow
+        noise = replace(noise, discrepancy=noise.discrepancy.at_bound())
     r, _ = at_train.weighted(noise, problem.measured)
     rows = at_train.rows(problem.train)
     return float(r[rows] @ r[rows]) > _st.chi2.isf(problem.alpha, max(at_train.dof, 1))

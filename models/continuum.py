@@ -19,23 +19,52 @@ import scipy.sparse.linalg as spl
 
 from .modal import ModalData, normalize_shapes
 
-__all__ = ["plane_stress_modal_data"]
+__all__ = ["check_plain", "clamped_modes", "plane_stress_modal_data"]
+
+
+def clamped_modes(basis, K, M, beam, n_want):
+    """The ``n_want`` lowest eigenpairs ``(omega^2, full-length vectors)`` of ``K, M``
+    on ``basis``, each clamped end's face (x = 0 or L) fixed, ascending.  The start vector
+    is seeded: ARPACK's own is random, and a truth that differed in its 12th digit from
+    run to run made the gap-bench's answers on a notch differ between runs."""
+    from skfem import condense
+
+    fixed = [basis.get_dofs(lambda x, x0=x0: np.isclose(x[0], x0)).flatten()
+             for side, x0 in (("left", 0.0), ("right", beam.length))
+             if getattr(beam, side) == "clamped"]
+    D = np.concatenate(fixed) if fixed else np.array([], dtype=int)
+    if D.size:
+        Kc, Mc, _, interior = condense(K, M, D=D)
+    else:
+        Kc, Mc, interior = K, M, np.arange(K.shape[0])
+    v0 = np.random.default_rng(0).uniform(-1.0, 1.0, Kc.shape[0])
+    w2, vec = spl.eigsh(Kc, n_want, Mc, sigma=-1.0, which="LM", v0=v0)
+    order = np.argsort(w2)
+    full = np.zeros((K.shape[0], vec.shape[1]))
+    full[interior] = vec[:, order]
+    return w2[order], full
+
+
+def check_plain(beam, model):
+    """A ValueError unless ``beam`` is a plain beam with clamped or free ends: what a
+    continuum ``model`` (named in the message) builds; its features are its own."""
+    for side in ("left", "right"):
+        if getattr(beam, side) not in ("clamped", "free"):
+            raise ValueError(f"the {model} model takes clamped or free ends, not "
+                             f"{getattr(beam, side)!r} ({side})")
+    if beam.attachments or beam.segments or beam.axial_load:
+        raise ValueError(f"the {model} model is of the plain beam only")
 
 
 def plane_stress_modal_data(beam, n_modes, positions, *, nx=120, ny=6, notch=None,
                             block=None, source="2-D plane stress (scikit-fem)"):
     """Flexural modes of ``beam`` (clamped or free ends) from a 2-D continuum model, with
     an optional ``notch`` or bonded ``block`` (see the module text)."""
-    from skfem import Basis, BilinearForm, ElementQuad2, ElementVector, MeshQuad, asm, condense
+    from skfem import Basis, BilinearForm, ElementQuad2, ElementVector, MeshQuad, asm
     from skfem.helpers import dot
     from skfem.models.elasticity import lame_parameters, linear_elasticity
 
-    for side in ("left", "right"):
-        if getattr(beam, side) not in ("clamped", "free"):
-            raise ValueError(f"the continuum model takes clamped or free ends, not "
-                             f"{getattr(beam, side)!r} ({side})")
-    if beam.attachments or beam.segments or beam.axial_load:
-        raise ValueError("the continuum model is of the plain beam only")
+    check_plain(beam, "continuum")
     L, h = beam.length, beam.height
     mesh = MeshQuad.init_tensor(np.linspace(0, L, nx + 1), np.linspace(-h / 2, h / 2, ny + 1))
     if notch is not None:
@@ -66,24 +95,7 @@ def plane_stress_modal_data(beam, n_modes, positions, *, nx=120, ny=6, notch=Non
         return rho * thickness * dot(u, v)
 
     M = asm(mass, basis)
-    fixed = []
-    for side, x0 in (("left", 0.0), ("right", L)):
-        if getattr(beam, side) == "clamped":
-            fixed.append(basis.get_dofs(lambda x, x0=x0: np.isclose(x[0], x0)).flatten())
-    D = np.concatenate(fixed) if fixed else np.array([], dtype=int)
-    n_want = 3 * n_modes + 6
-    if D.size:
-        Kc, Mc, _, interior = condense(K, M, D=D)
-    else:
-        Kc, Mc, interior = K, M, np.arange(K.shape[0])
-    # a seeded start vector: ARPACK's own is random, and a truth that differs in its 12th
-    # digit from run to run made the gap-bench's answers on a notch differ between runs
-    v0 = np.random.default_rng(0).uniform(-1.0, 1.0, Kc.shape[0])
-    w2, vec = spl.eigsh(Kc, n_want, Mc, sigma=-1.0, which="LM", v0=v0)
-    order = np.argsort(w2)
-    w2, vec = w2[order], vec[:, order]
-    full = np.zeros((K.shape[0], vec.shape[1]))
-    full[interior] = vec
+    w2, full = clamped_modes(basis, K, M, beam, 3 * n_modes + 6)
     mid = np.flatnonzero(np.isclose(mesh.p[1], 0.0))
     mid = mid[np.argsort(mesh.p[0, mid])]
     ux = full[basis.nodal_dofs[0, mid]]

@@ -39,9 +39,9 @@ from scipy import stats as _st
 
 from .evidence import simplest
 
-__all__ = ["DEFAULT_PRIOR", "MODEL_PRECISION", "Noise", "NoisePrior", "StatsError",
-           "estimate_noise", "known_part_test", "lack_of_fit", "noise_of", "posterior_level",
-           "replicate_noise"]
+__all__ = ["DEFAULT_PRIOR", "MODEL_PRECISION", "Discrepancy", "Noise", "NoisePrior",
+           "StatsError", "discrepancy_of", "estimate_discrepancy", "estimate_noise",
+           "known_part_test", "lack_of_fit", "noise_of", "posterior_level", "replicate_noise"]
 
 # the models' own numerical error in a frequency, relative, added in quadrature to every
 # frequency's noise: the 30- and 40-element FE models of the gap library and the spaces
@@ -114,6 +114,120 @@ def posterior_level(rss, dof, low, high):
 
 
 @dataclass(frozen=True)
+class Discrepancy:
+    """The nominal model's own discrepancy (Kennedy & O'Hagan 2001, J. R. Stat. Soc. B
+    63(3)): how far a beam model of this kind is from a real beam of its section even
+    when nothing is missing, as a relative frequency error of standard deviation
+    ``sqrt(a^2 + (c s_i)^2)`` per mode, added to the noise in quadrature.  ``a`` is what
+    every mode shares (the clamp's detail, the Poisson effect across the width), ``c``
+    scales ``s_i = (h k_i)^2``, the growth of the section's shear and rotary inertia with
+    the mode (Timoshenko's correction to an Euler-Bernoulli frequency is about 0.17 s_i
+    for an isotropic rectangle); ``shape`` is a shape entry's, relative to the mode's
+    largest (a solid's section warps, a slot kinks it).  Priors log-uniform: ``a`` on
+    ``prior_a`` (1e-4, the models' numerical precision, to 1e-2), ``c`` on ``prior_c``
+    (1e-2 to 0.3), ``shape`` on ``prior_shape`` (1e-4 to 1e-2).
+    Estimated from the best-fitting candidate's frequency residuals when the noise is
+    known (``model``: which; ``interval``: the 90% intervals); else at its floor."""
+
+    scale: tuple  # s_i = (h k_i)^2 per measured mode
+    a: float = MODEL_PRECISION
+    c: float = 0.0
+    shape: float = 0.0  # a shape entry's, relative to the mode's largest
+    prior_a: tuple = (MODEL_PRECISION, 1e-2)
+    prior_c: tuple = (1e-2, 0.3)
+    prior_shape: tuple = (1e-4, 1e-2)
+    model: str | None = None
+    interval: dict | None = None
+
+    def sigma(self, n):
+        s = np.asarray(self.scale, dtype=float)[:n]
+        return np.sqrt(self.a**2 + (self.c * s) ** 2)
+
+    @property
+    def estimated(self):
+        return self.model is not None
+
+    def at_bound(self):
+        """At its priors' upper ends: the largest discrepancy the priors allow."""
+        return replace(self, a=self.prior_a[1], c=self.prior_c[1],
+                       shape=self.prior_shape[1] if self.shape else 0.0)
+
+    def to_dict(self):
+        out = {"a": self.a, "c": self.c, "shape": self.shape,
+               "source": "prior" if self.estimated else "floor",
+               "prior": {"a": list(self.prior_a), "c": list(self.prior_c),
+                         "shape": list(self.prior_shape)},
+               "per_mode": [float(v) for v in self.sigma(len(self.scale))]}
+        if self.estimated:
+            out["model"] = self.model
+            out["posterior"] = {k: {"median": v[0], "interval_90": [v[1], v[2]]}
+                                for k, v in (self.interval or {}).items()}
+        return out
+
+
+def discrepancy_of(beam, frequencies_hz):
+    """The :class:`Discrepancy` (at its floor) of a beam model of ``beam``'s section at
+    the measured frequencies: ``s_i = (h k_i)^2`` with ``k_i^4 = omega_i^2 m / EI``."""
+    w = 2 * np.pi * np.asarray(frequencies_hz, dtype=float)
+    k = (w**2 * beam.mass_per_length / beam.EI) ** 0.25
+    return Discrepancy(tuple(float(v) for v in (beam.height * k) ** 2))
+
+
+def estimate_discrepancy(fits, noise, measured, alpha, grid=41):
+    """``noise`` with its discrepancy estimated from the best-fitting of ``fits`` (the
+    smallest frequency chi-square per degree of freedom at the floor) when none of them
+    passes at the floor (at significance ``alpha``): the posterior medians of ``a`` and
+    ``c`` on a log grid over their priors, the frequencies' likelihood normal with the
+    known noise and the discrepancy added in quadrature.  Unchanged when a candidate
+    passes at the floor (the data then need no discrepancy, and every p-value stays a
+    test), when there is no discrepancy to estimate, or when the frequency noise is not
+    known (its estimate then holds the discrepancy: the two are one variance)."""
+    d = noise.discrepancy
+    if d is None or d.estimated or noise.sources["freq"] == "prior" or (
+            noise.freq is None and noise.freq_hz is None):
+        return noise
+    fits = list(fits)
+    if any(f.dof > 0 and f.p_value(noise, measured) >= alpha for f in fits):
+        return noise
+    n = measured.n_modes
+    floor = replace(noise, discrepancy=replace(d, a=d.prior_a[0], c=0.0, model=None))
+    sf, _ = floor.sigmas(measured)
+    noise_only = np.sqrt(np.maximum(sf**2 - d.prior_a[0] ** 2, 0.0))
+    best = min((f for f in fits if f.e_f.size - f.k > 0),
+               key=lambda f: float(np.sum((f.e_f / sf) ** 2)) / (f.e_f.size - f.k),
+               default=None)
+    if best is None:
+        return noise
+    e2 = best.e_f[:n] ** 2
+    s = np.asarray(d.scale, dtype=float)[:n]
+    la = np.linspace(*np.log(d.prior_a), grid)
+    lc = np.linspace(*np.log(d.prior_c), grid)
+    A, C = np.exp(la)[:, None, None], np.exp(lc)[None, :, None]
+    var = noise_only**2 + A**2 + (C * s) ** 2
+    logl = -0.5 * np.sum(np.log(var) + e2 / var, axis=2)
+    post = np.exp(logl - logl.max())
+    post /= post.sum()
+
+    def quantiles(marginal, axis):
+        cdf = np.cumsum(marginal)
+        return tuple(float(np.exp(np.interp(q, cdf, axis))) for q in (0.5, 0.05, 0.95))
+
+    qa, qc = quantiles(post.sum(axis=1), la), quantiles(post.sum(axis=0), lc)
+    interval, shape = {"a": qa, "c": qc}, 0.0
+    _, ss = floor.sigmas(measured)
+    if best.e_s is not None and ss is not None and noise.sources["shape"] != "prior":
+        e2 = best.e_s ** 2  # (sensors, modes), each mode's own noise
+        lq = np.linspace(*np.log(d.prior_shape), 2 * grid)
+        var = ss[None, None, :] ** 2 + np.exp(lq)[:, None, None] ** 2
+        logl = -0.5 * np.sum(np.log(var) + e2[None] / var, axis=(1, 2))
+        p = np.exp(logl - logl.max())
+        qs = quantiles(p / p.sum(), lq)
+        interval["shape"], shape = qs, qs[0]
+    return replace(noise, discrepancy=replace(d, a=qa[0], c=qc[0], shape=shape,
+                                              model=best.name, interval=interval))
+
+
+@dataclass(frozen=True)
 class Noise:
     """The measurement's noise: ``freq`` and ``shape`` relative standard deviations (None
     when unknown), per mode ``freq_hz`` / ``shape_per_mode`` when a file gave them, the
@@ -136,6 +250,9 @@ class Noise:
     prior: NoisePrior = DEFAULT_PRIOR
     interval: dict | None = None
     count: int | None = None  # replicates averaged: their mean's noise is 1/sqrt(count)
+    # the nominal model's discrepancy (:class:`Discrepancy`); None: the models' numerical
+    # precision alone, MODEL_PRECISION
+    discrepancy: Discrepancy | None = None
 
     @property
     def sources(self):
@@ -154,9 +271,11 @@ class Noise:
         def high(level):
             return self.prior.bounds("pooled" if pooled else level)[1]
 
+        d = self.discrepancy
         return replace(self, freq=high("freq") if src["freq"] == "prior" else self.freq,
                        shape=high("shape") if src["shape"] == "prior" and self.shape
-                       is not None else self.shape)
+                       is not None else self.shape,
+                       discrepancy=d.at_bound() if d is not None and d.estimated else d)
 
     @property
     def pooled(self):
@@ -181,7 +300,9 @@ class Noise:
         else:
             level = self.freq if self.freq is not None else (guess_f or self.shape or 0.01)
             sf = np.full(n, level)
-        sf = np.sqrt(sf**2 + MODEL_PRECISION**2)
+        floor = MODEL_PRECISION if self.discrepancy is None else \
+            self.discrepancy.sigma(n)
+        sf = np.sqrt(sf**2 + floor**2)
         ss = None
         if measured.shapes is not None:
             if self.shape_per_mode is not None:
@@ -190,6 +311,8 @@ class Noise:
                 level = self.shape if self.shape is not None else (
                     guess_s or (self.freq if self.freq is not None else float(np.median(sf))))
                 ss = np.full(n, level)
+            if self.discrepancy is not None and self.discrepancy.shape:
+                ss = np.sqrt(ss**2 + self.discrepancy.shape**2)
         return sf, ss
 
     def to_dict(self):
@@ -203,6 +326,8 @@ class Noise:
             out["shape_per_mode"] = [float(v) for v in self.shape_per_mode]
         if "replicates" in src.values():
             out["dof"] = self.dof
+        if self.discrepancy is not None:
+            out["discrepancy"] = self.discrepancy.to_dict()
         if self.estimated:
             out["dof"], out["model"] = self.dof, self.model
             out["prior"] = self.prior.to_dict()

@@ -45,6 +45,7 @@ from .noise import (
     MODEL_PRECISION,
     Noise,
     StatsError,
+    estimate_discrepancy,
     estimate_noise,
     known_part_test,
     lack_of_fit,
@@ -523,16 +524,19 @@ def judge(fitted, measured, noise, *, alpha=ALPHA, pure=None):
     fitted = {f.name: f for f in fitted}
     if not fitted:
         raise StatsError("no candidates to judge")
-    full = estimate_noise(fitted.values(), noise, measured)
+    full = estimate_discrepancy(fitted.values(), estimate_noise(fitted.values(), noise,
+                                                                measured), measured, alpha)
     here = not noise.known(measured)
+    disc = full.discrepancy is not None and full.discrepancy.estimated
     bic = {n: f.bic(full, measured) for n, f in fitted.items()}
     prob = probabilities(bic)
-    bound = full.at_prior_bound() if here else None
+    bound = full.at_prior_bound() if here or disc else None
     shapes_estimated = full.sources["shape"] == "prior" and measured.shapes is not None
     records = {}
     for n, f in fitted.items():
         lof = lack_of_fit(f, full, measured, pure) if pure and shapes_estimated else None
-        own = here and full.model == n and f.p_value(bound, measured) >= alpha
+        read_off = (here and full.model == n) or (disc and full.discrepancy.model == n)
+        own = read_off and f.p_value(bound, measured) >= alpha
         p = f.p_value(full, measured)
         if own:  # its chi-square is no test; its shapes' misfit against their pure
             # error is, and so is its misfit in a level that was not estimated (Bonferroni
@@ -541,17 +545,20 @@ def judge(fitted, measured, noise, *, alpha=ALPHA, pure=None):
             if tests:
                 p, own = min(1.0, len(tests) * min(tests)), False
         records[n] = Judged(n, f, f.chi2(full, measured), f.dof, p, bic[n], prob[n],
-                            f.std(full, measured), f.at_bound, _untestable(f, own), lof)
+                            f.std(full, measured), f.at_bound,
+                            _untestable(f, own, "noise" if here and full.model == n
+                                        else "model discrepancy"), lof)
     return Judgement(full, alpha, records, here)
 
 
-def _untestable(f, own_noise):
-    """Why the fit ``f``'s p-value is no test, or None.  ``own_noise``: the noise was read
-    off this fit and its fit would pass at the prior's noisiest level (a fit rejected even
-    there is rejected by the prior, not by its own residual: a test)."""
+def _untestable(f, own_noise, what="noise"):
+    """Why the fit ``f``'s p-value is no test, or None.  ``own_noise``: the noise (or the
+    model discrepancy: ``what``) was read off this fit and its fit would pass at the
+    prior's largest level (a fit rejected even there is rejected by the prior, not by its
+    own residual: a test)."""
     if own_noise:
-        return ("the noise was estimated from this candidate's own residual, so its "
-                "chi-square equals its degrees of freedom by construction")
+        return (f"the {what} was estimated from this candidate's own residual, so its "
+                f"chi-square equals its degrees of freedom by construction")
     if f.dof <= 0:
         return (f"no degree of freedom is left: {f.k} parameter(s) and {f.scales} shape "
                 f"scale(s) for {f.n} data")
