@@ -20,8 +20,10 @@ import fcntl
 import hashlib
 import json
 import logging
+import math
 import os
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from paramid import ParamIdError
@@ -289,6 +291,7 @@ class Tracker:
         self.noise_prior = noise_prior
         self.change = None  # (nominal beam, reference ModalData, its Noise, Calibration)
         self._reference_seen = []  # the reference epochs' measurements, in order
+        self._kept = []  # the epochs the current model was identified at and kept over
         self.space, self.threshold, self.strategy = space, threshold, strategy
         self.kind, self.alpha = kind, alpha
         self.executor = executor
@@ -439,6 +442,8 @@ class Tracker:
             estimate, gap = res.estimate, res.gap
             self.objective.carry(res)
             self._adopt(res.model, res.added_mass)
+        self._kept = [*self._kept, measured] if kept else [measured]
+        self._replicates()
         out = {k: getattr(res, k) for k in RECORD_KEYS}
         out["outside_space"] = bool(getattr(res, "outside_space", False))
         out["evaluations"] = res.evaluations + (checks if not kept else 0)
@@ -467,6 +472,28 @@ class Tracker:
                 record["calibration"] = self.change[3].to_dict()
             record["change"] = self._changed(measured)
         return self._record(record)
+
+    def _replicates(self):
+        """The epochs a model is kept over are replicates of one state (a model found
+        again by a search may be at other parameters: it starts a new run): with two or
+        more
+        and no noise in the files or stated, their scatter (free of every model) is the
+        instrument's noise for the epochs after (:func:`search.noise.replicate_noise`;
+        one measurement's: sqrt(R) times their mean's).  Epochs that are not of one state
+        (other modes or sensors) give none."""
+        from search.noise import StatsError, replicate_noise
+
+        if self.kind != "chi2" or len(self._kept) < 2 or any(
+                v is not None for v in (self.noise["noise_freq"], self.noise["noise_shape"])):
+            return
+        try:
+            _, mean = replicate_noise(self._kept)
+        except StatsError:
+            return
+        root = math.sqrt(mean.count)
+        self.objective.carried = replace(
+            mean, freq=mean.freq * root, shape=None if mean.shape is None else
+            mean.shape * root, count=None, prior=self.objective.prior or mean.prior)
 
     def skip(self, file, reason, *, status="unreadable", source=None):
         """Record a measurement that could not be read, or whose epoch failed (``status``

@@ -58,3 +58,28 @@ def test_one_reference_at_a_time(tmp_path, capsys):
                "--journal", str(tmp_path / "j.jsonl")])
     assert rc == 2 and "some must follow" in capsys.readouterr().err
     assert not (tmp_path / "j.jsonl").exists()
+
+
+def test_the_epochs_a_model_is_kept_over_give_the_noise(tmp_path):
+    # four measurements of one state, the noise neither in the files nor stated: from
+    # the third epoch on, the first epochs' scatter is the noise (source "replicates")
+    from functools import partial
+
+    from models.measured.io import read_modal
+    from tvsid.tracker import track_files
+
+    d = tmp_path / "s"
+    d.mkdir()
+    x = np.asarray(SENSOR_FRACTIONS) * L
+    # off the prototype's values by as little as the cantilever of the space still fits
+    exact = transfer_modal_data(Beam(**(PAPER_BEAM | {"youngs_modulus": PAPER_BEAM[
+        "youngs_modulus"] * 1.004})), 5, x)
+    for i in range(4):
+        write_modal(corrupt(exact, 0.5, shape_percent=2, seed=10 + i, distribution="normal"),
+                    d / f"e{i}.json")
+    recs = track_files(sorted(d.glob("*.json")), read=partial(read_modal), streams=[d])
+    assert [r["searched"] for r in recs] == [True, False, False, False]  # one state
+    sources = [r["noise"]["sources"]["freq"] for r in recs]
+    assert sources[0] == "prior" and sources[2] == "replicates" and sources[3] == "replicates"
+    level = recs[3]["noise"]["freq"]
+    assert 0.002 < level < 0.0125  # the 0.5% drawn, from 2-3 replicates' scatter
