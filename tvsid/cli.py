@@ -150,7 +150,8 @@ def _demo(args):
 
 
 MEASURED = ("modal data (.uff/.unv datasets 15 + 55, or .json), or a UFF file of FRFs "
-            "(dataset 58), whose modes are extracted first")
+            "(dataset 58) or ambient records (UFF time responses, or .csv), whose modes are "
+            "extracted first")
 
 PAPER = {"fig8": "first frequencies and cantilever mode of Fig. 8",
          "search": "Fig. 8's identification runs with 10%% noise, per strategy",
@@ -445,6 +446,11 @@ def _modes(args):
     from .modesreport import format_extraction, plot_extraction
 
     _file_for_output(args.out, "--out", (".uff", ".unv", ".json"))
+    if (args.frf is None) == (args.time is None):
+        raise UsageError("give --frf FILE... (a modal test) or --time FILE... (ambient "
+                         "records), one of them")
+    if args.time is not None:
+        return _ambient(args)
     with _pictures(args.plot):
         e = extract(read_frf(args.frf, direction=args.direction), args.band, args.modes)
         if args.plot:  # the pictures first: a failure there leaves no --out file behind
@@ -454,6 +460,28 @@ def _modes(args):
             write_modal(e.modal, args.out)
         print(f"tvsid modes: {e.modal.n_modes} modes written to {args.out}", file=sys.stderr)
     return e, format_extraction
+
+
+def _ambient(args):
+    """``tvsid modes --time``: the modes of ambient records (SSI-cov)."""
+    from models.measured.ambient import modes_from_records, read_records
+    from models.measured.io import write_modal
+
+    md = modes_from_records(read_records(args.time), band=args.band)
+    if args.out:
+        write_modal(md, args.out)
+        print(f"tvsid modes: {md.n_modes} modes written to {args.out}", file=sys.stderr)
+    return md, _format_ambient
+
+
+def _format_ambient(md):
+    lines = [f"{md.source}: {md.n_modes} modes (SSI-cov; frequency_std from the segments' "
+             f"scatter and the spread over the orders)",
+             f"{'mode':>4} {'f (Hz)':>10} {'std (Hz)':>9} {'damping':>8}"]
+    for i in range(md.n_modes):
+        lines.append(f"{i + 1:>4} {md.frequencies_hz[i]:>10.4f} {md.frequency_std[i]:>9.3g} "
+                     f"{100 * md.damping_ratios[i]:>7.2f}%")
+    return "\n".join(lines)
 
 
 def _frf_args(parser):
@@ -644,8 +672,13 @@ def _identify_args(parser):
 
 
 def _modes_args(parser):
-    parser.add_argument("--frf", required=True, nargs="+", metavar="FILE",
+    parser.add_argument("--frf", default=None, nargs="+", metavar="FILE",
                         help="UFF files of FRFs (datasets 58 or 58b; nodes from dataset 15)")
+    parser.add_argument("--time", default=None, nargs="+", metavar="FILE",
+                        help="ambient acceleration records: UFF files of time responses "
+                             "(dataset 58, function type 1; nodes from dataset 15) or one CSV "
+                             "(a time column in s, one column per sensor headed by its "
+                             "position in m)")
     parser.add_argument("--direction", type=int, default=None, choices=[1, 2, 3],
                         help="the beam's transverse direction (default: the FRFs' one)")
     parser.add_argument("--out", default=None,
@@ -681,7 +714,8 @@ COMMANDS = {
                lambda p: _json(p, "one JSON line per epoch on stdout")]),
     "identify": (_identify, "identify the model of one measurement",
                  [_identify_args, _frf_args, _noise_args, _replicate_args, _dask_args]),
-    "modes": (_modes, "extract modal data from measured FRFs (UFF 58/58b)",
+    "modes": (_modes, "extract modal data from measured FRFs (UFF 58/58b) or ambient "
+                      "records (SSI-cov)",
               [_modes_args, _frf_args]),
     "bench": (_bench, "the performance report: every benchmark against its baseline in "
                       "the same run, and the scaling", [_bench_args]),

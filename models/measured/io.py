@@ -35,7 +35,8 @@ def read_modal(path, **options):
 
     A UFF file of FRFs (dataset 58, no 55) is read by :func:`models.measured.frf.read_frf` and its
     modes extracted by :func:`models.measured.ema.extract_modes`; ``band`` and ``n_modes`` are
-    passed on.
+    passed on.  Ambient records (a UFF of time responses, dataset 58 function type 1, or a
+    CSV) give the modes of :func:`models.measured.ambient.modes_from_records` in ``band``.
     """
     path = regular_file(path)
     suffix = path.suffix.lower()
@@ -43,7 +44,11 @@ def read_modal(path, **options):
         return read_uff(path, **options)
     if suffix == ".json":
         return read_json(path)
-    raise ModalDataError(f"{path}: not a UFF (.uff, .unv) or JSON (.json) file")
+    if suffix == ".csv":  # ambient acceleration records
+        from .ambient import modes_from_records, read_records
+
+        return modes_from_records(read_records(path), band=options.get("band"))
+    raise ModalDataError(f"{path}: not a UFF (.uff, .unv), JSON (.json) or CSV (.csv) file")
 
 
 def write_modal(modal, path):
@@ -158,6 +163,11 @@ def read_uff(path, *, component=3, positions=None, band=None, n_modes=None):
     path = Path(path)
     sets = read_sets(path)
     modes = [s for s in sets if s.get("type") == 55]
+    if not modes and any(s.get("type") == 58 and int(s.get("func_type", -1)) == 1
+                         for s in sets):  # time responses: an ambient record
+        from .ambient import modes_from_records, read_records
+
+        return modes_from_records(read_records([path]), band=band)
     if not modes and any(s.get("type") == 58 for s in sets):
         from .ema import extract_modes
         from .frf import frfs_of_sets

@@ -70,9 +70,13 @@ def test_identify_and_gap_take_the_frf_file_itself(frf_file, tmp_path, capsys):
     assert out["model"] == "cantilever_tip_mass" and out["probabilities"][out["model"]] > 0.99
     assert out["added_mass"]["mass"] == pytest.approx(0.15, rel=0.05)
     # the frequencies' noise is the stabilization spread (~0.015%): at that precision the
-    # Euler-Bernoulli models' want of shear (the FRFs are a Timoshenko beam's) shows
+    # Euler-Bernoulli models' want of shear (the FRFs are a Timoshenko beam's) shows, and
+    # is the beam theory's own discrepancy, estimated beside the noise (its shear part
+    # growing with the mode), not a missing effect
     assert out["noise"]["sources"]["freq"] == "file" and out["noise"]["freq"] < 1e-3
-    assert not out["exact"] and out["gap"] is not None
+    disc = out["noise"]["discrepancy"]
+    assert disc["source"] == "prior" and disc["per_mode"][4] > disc["per_mode"][0]
+    assert out["exact"] and out["testable"] and not out["outside_space"]
     beam = tmp_path / "beam.toml"
     beam.write_text("[beam]\n" + "".join(f"{k} = {v}\n" for k, v in PAPER_BEAM.items()))
     assert main(["gap", "--beam", str(beam), "--measured", str(path), "--band", "1", "170",
