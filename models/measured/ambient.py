@@ -173,13 +173,13 @@ def ssi_cov(y, fs, orders, block_rows):
     U, s, _ = np.linalg.svd(T)
     out = {}
     for n in orders:
-        O = U[:, :n] * np.sqrt(s[:n])
-        A = np.linalg.lstsq(O[:-m], O[m:], rcond=None)[0]
+        obs = U[:, :n] * np.sqrt(s[:n])
+        A = np.linalg.lstsq(obs[:-m], obs[m:], rcond=None)[0]
         lam, psi = np.linalg.eig(A)
         mu = np.log(lam.astype(complex)) * fs
         f = np.abs(mu) / (2 * np.pi)
         z = -mu.real / np.maximum(np.abs(mu), 1e-300)
-        phi = O[:m] @ psi
+        phi = obs[:m] @ psi
         keep = (mu.imag > 0) & (z > 0) & (z < 0.2) & (_mpc(phi) >= MPC_MIN)
         out[n] = (f[keep], z[keep], _real(phi[:, keep]))
     return out
