@@ -66,9 +66,10 @@ def test_real_dataset_55_export(tmp_path):
 @needs_samples
 @pytest.mark.parametrize(("name", "message"), [
     ("mesh_Oros-modal_uff15_uff2412.uff", "no dataset 55"),
-    # dataset 58 files go to the FRF reader, which names what they hold: a time record
-    ("Sample_UFF58_ascii.uff", r"function type 1 \(time response\), not a frequency"),
-    ("Sample_UFF58b_bin.uff", r"function type 1 \(time response\), not a frequency"),
+    # time responses (dataset 58, function type 1) go to the ambient reader, which needs
+    # the sensors' positions: these samples give none
+    ("Sample_UFF58_ascii.uff", r"node\(s\) \[0\] have no coordinates"),
+    ("Sample_UFF58b_bin.uff", r"node\(s\) \[0\] have no coordinates"),
     ("README.md", "not a UFF"),
 ])
 def test_real_files_without_modes(name, message):
@@ -125,9 +126,12 @@ def test_not_json_and_unknown_suffix(tmp_path):
     (tmp_path / "x.json").write_text("{oops")
     with pytest.raises(ModalDataError, match="x.json: not valid JSON"):
         read_modal(tmp_path / "x.json")
-    (tmp_path / "x.csv").write_text("1,2")
-    with pytest.raises(ModalDataError, match="not a UFF .* or JSON"):
+    (tmp_path / "x.csv").write_text("1,2")  # a CSV is an ambient record: this one is not
+    with pytest.raises(ModalDataError, match="x.csv: expected a header and records"):
         read_modal(tmp_path / "x.csv")
+    (tmp_path / "x.txt").write_text("1,2")
+    with pytest.raises(ModalDataError, match="not a UFF .* JSON .* or CSV"):
+        read_modal(tmp_path / "x.txt")
 
 
 SIMPLE = ModalData([1.5, 2.5], [[0.0, 0.0], [0.25, -0.75], [1.0, 1.0]], [0.0, 0.5, 1.0])
