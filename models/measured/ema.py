@@ -202,6 +202,10 @@ def extract(frfs, band=None, n_modes=None, *, near=None, max_order=40, tol_freq=
     if not (freq[0] <= band[0] < band[1] <= freq[-1]):
         raise ExtractionError(f"{frfs.source}: {where} must lie inside the FRFs' axis "
                               f"{freq[0]:g}-{freq[-1]:g} Hz")
+    if band[0] <= 0.0 and freq.size > 1:
+        # no mode has 0 Hz, and the accelerance's conversion divides by omega^2 there (the
+        # 0 Hz line made every pole of the band non-finite): the band starts one line up
+        band = (float(freq[freq > 0][0]), band[1])
     if n_modes is not None and (not isinstance(n_modes, int) or n_modes < 1):
         raise ExtractionError(f"n_modes must be a positive integer, got {n_modes!r}")
     # LSCF needs lines k df from 0 Hz.  sdypy pads the missing ones with

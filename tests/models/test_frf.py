@@ -238,3 +238,17 @@ def test_an_axis_written_as_values_is_snapped_to_its_grid(tmp_path):
     f_true = np.sqrt(scipy.linalg.eigh(fe.K, fe.M, eigvals_only=True)[1:5]) / (2 * np.pi)
     np.testing.assert_allclose(e.modal.frequencies_hz, f_true, rtol=1e-3)
     assert "snapped" in __import__("tvsid.modesreport").modesreport.format_extraction(e)
+
+
+def test_a_band_from_0_hz_is_extracted_on_the_default_band(tmp_path):
+    # a test's FRFs often start at the 0 Hz line; the default band (all of it) found no
+    # stable pole there, the accelerance's conversion dividing by omega^2 at 0 Hz
+    fe = assemble(BEAM, 100, theory="timoshenko")
+    fn, _ = _truth(fe)
+    freq = np.arange(0.0, 420.0, 0.05)
+    C = rayleigh(fe.M, fe.K, 0.01, fn[0], fn[4])
+    frfs = frf_of(fe, SENSORS, BEAM.length, freq, C=C, noise=0.01, rng=2)
+    write_frf(frfs, tmp_path / "from0.uff")
+    e = extract(read_frf(tmp_path / "from0.uff"))
+    assert e.band[0] == pytest.approx(0.05)
+    assert np.allclose(e.modal.frequencies_hz[:5], fn, rtol=2e-3)
