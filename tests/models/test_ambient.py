@@ -25,7 +25,7 @@ MODES = transfer_modal_data(BEAM, 4, X)  # 8.0, 50, 140, 275 Hz
 
 @pytest.fixture(scope="module")
 def records():
-    return ambient_records(MODES, 1000.0, 120.0, damping=[0.012, 0.008, 0.006, 0.005],
+    return ambient_records(MODES, 1000.0, 60.0, damping=[0.012, 0.008, 0.006, 0.005],
                            noise=0.05, seed=3)
 
 
