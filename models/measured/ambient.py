@@ -14,14 +14,16 @@ covariances ``R_i`` at lags 1..2p build a block Toeplitz matrix whose SVD gives 
 observability matrix at each model order n; its shift structure gives ``A`` and ``C``,
 whose eigenvalues are the poles and ``C psi`` the shapes.  A pole is stable when one of
 the next lower order lies within 1% in frequency, 5% in damping and MAC 0.98 in shape;
-the stable poles in the band are grouped by frequency (1%), a group present at a third of
-the orders or more is a mode (its median frequency; its shape from the highest order).
-The uncertainty: the record cut into ``SEGMENTS`` segments, each identified at the
-chosen order; the scatter of a mode's segment frequencies, divided by sqrt(segments), is
-its ``frequency_std`` (a bootstrap over segments: Reynders et al. 2008, Mech. Syst.
-Signal Process. 22(4)), with the spread of the mode's frequency over the model orders
+the stable poles in the band are grouped by frequency (1%), a group present at half the
+orders is a mode (its median frequency; its shape from the highest order), and two
+groups within 5% whose shapes are alike (MAC > 0.9) are one mode (the more persistent).
+The uncertainty: the record cut into segments (as many as hold ``MIN_PERIODS`` periods
+of the lowest mode, 4 to ``SEGMENTS``), each identified at the median stable order; the
+scatter of a mode's segment frequencies, divided by sqrt(segments), is its
+``frequency_std`` (a bootstrap over segments: Reynders et al. 2008, Mech. Syst. Signal
+Process. 22(4)), with the spread of the mode's frequency over the higher model orders
 added in quadrature (the identification's own bias); likewise its shape's ``shape_std``.
-A pole the segments do not find again (within 1%, in half of them) is the noise's and
+A pole the segments do not find again (within 3%, in half of them) is the noise's and
 left out, as is one whose shape's phases scatter (modal phase collinearity below 0.8).
 
 Written by hand on numpy rather than through pyOMA2 (tried, 1.4.3): its SSI-cov with
@@ -46,6 +48,10 @@ __all__ = ["MIN_PERIODS", "Records", "ambient_records", "modes_from_records", "r
 
 MIN_PERIODS = 20  # the fewest periods of the band's lowest frequency a record must hold
 SEGMENTS = 8
+# a segment's pole within this of a mode is that mode found again: a low mode's frequency
+# from a segment of 20-odd periods scatters by about sqrt(zeta / (pi f T)), 1-2%
+SEGMENT_MATCH = 0.03
+MERGE = {"freq": 0.05, "mac": 0.9}  # groups this close with shapes this alike: one mode
 MPC_MIN = 0.8  # the least phase collinearity of a structural mode's shape
 MAX_TOEPLITZ = 1200  # rows of the block Toeplitz matrix (its SVD is the cost)
 STABLE = {"freq": 0.01, "damping": 0.05, "mac": 0.98}
@@ -243,6 +249,18 @@ def modes_from_records(rec, *, band=None, max_order=60, block_rows=None):
     if cur:
         groups.append(cur)
     modes = [g for g in groups if len({q[2] for q in g}) >= len(orders) / 2]
+    # one mode split into two groups a few percent apart (a noise pole borrowing its
+    # shape): the two shapes alike (MAC > 0.9) are one mode, the more persistent group
+    merged = []
+    for g in modes:
+        h = merged[-1] if merged else None
+        if h is not None and g[0][0] < h[-1][0] * (1 + MERGE["freq"]) and mac(
+                _shape(g)[:, None], _shape(h)[:, None])[0, 0] > MERGE["mac"]:
+            if len({q[2] for q in g}) > len({q[2] for q in h}):
+                merged[-1] = g
+            continue
+        merged.append(g)
+    modes = merged
     if not modes:
         raise ModalDataError(f"{where}: no stable mode in the band {lo:g}-{hi:g} Hz")
     f = np.array([float(np.median([q[0] for q in g])) for g in modes])
@@ -255,50 +273,63 @@ def modes_from_records(rec, *, band=None, max_order=60, block_rows=None):
                              f"periods of the lowest mode ({f[0]:.4g} Hz); at least "
                              f"{MIN_PERIODS} are needed to identify it")
     z = np.array([float(np.median([q[1] for q in g])) for g in modes])
-    shapes = np.column_stack([max(g, key=lambda q: q[2])[3] for g in modes])
-    order = max(q[2] for g in modes for q in g)
+    shapes = np.column_stack([_shape(g) for g in modes])
+    # the segments are identified at the orders' median where the modes were stable (the
+    # highest splits a mode of a short segment into two)
+    order = int(2 * round(np.median([q[2] for g in modes for q in g]) / 2))
     f_std, s_std, found = _bootstrap(rec, f, shapes, order, p)
     # a structural mode is found again in independent segments of the record; a pole
-    # the segments do not reproduce (in half of them) is the noise's
+    # the segments do not reproduce (in half of them, within SEGMENT_MATCH) is the noise's
     f_std = np.sqrt(f_std**2 + spread**2)
-    keep = found >= SEGMENTS / 2
+    keep = found >= 0.5
     if not np.any(keep):
         raise ModalDataError(f"{where}: no mode in the band {lo:g}-{hi:g} Hz is found "
-                             f"again in the record's {SEGMENTS} segments")
+                             f"again in the record's segments")
     shapes = shapes[:, keep] / np.max(np.abs(shapes[:, keep]), axis=0)
     return ModalData(f[keep], shapes, rec.positions, z[keep], source=where,
                      frequency_std=f_std[keep], shape_std=s_std[keep])
 
 
+def _shape(group):
+    """A group's shape: its pole's at the highest order."""
+    return max(group, key=lambda q: q[2])[3]
+
+
 def _bootstrap(rec, f, shapes, order, p):
     """Per mode, the standard deviation of the whole record's frequency and shape (the
-    scatter over ``SEGMENTS`` segments at ``order``, divided by sqrt(segments)) and in
-    how many segments it was found (within 1%)."""
-    n = rec.data.shape[0] // SEGMENTS
+    scatter over the segments at ``order``, divided by sqrt(segments)) and the fraction
+    of the segments it was found in (within ``SEGMENT_MATCH``).  The segments: as many as hold
+    ``MIN_PERIODS`` periods of the lowest mode each, from 4 to ``SEGMENTS``."""
+    # as many segments as hold MIN_PERIODS periods of the lowest mode each (4 to 8)
+    segments = int(np.clip(rec.duration * f.min() // MIN_PERIODS, 4, SEGMENTS))
+    n = rec.data.shape[0] // segments
     seg_f, seg_s = [], []
-    for k in range(SEGMENTS):
+    for k in range(segments):
         fk, _, sk = ssi_cov(rec.data[k * n:(k + 1) * n], rec.fs, [order], p)[order]
         row_f, row_s = np.full(f.size, np.nan), np.full(shapes.shape, np.nan)
         for i in range(f.size):
             if fk.size == 0:
                 continue
             j = int(np.argmin(abs(fk - f[i])))
-            if abs(fk[j] / f[i] - 1) < STABLE["freq"]:
+            if abs(fk[j] / f[i] - 1) < SEGMENT_MATCH:
                 row_f[i] = fk[j]
                 s = sk[:, j] * np.sign(sk[:, j] @ shapes[:, i])
                 row_s[:, i] = s / np.max(np.abs(s))
         seg_f.append(row_f)
         seg_s.append(row_s)
     seg_f, seg_s = np.array(seg_f), np.array(seg_s)
-    count = np.sum(np.isfinite(seg_f), axis=0)
-    with np.errstate(invalid="ignore"):
-        f_std = np.nanstd(np.where(count >= 2, seg_f, 0.0), axis=0, ddof=1) / np.sqrt(
-            np.maximum(count, 1))
+    ok = np.isfinite(seg_f)
+    count = ok.sum(axis=0)
+    many = np.maximum(count, 1)
+    mean = np.where(ok, seg_f, 0.0).sum(axis=0) / many
+    var = np.where(ok, (seg_f - mean) ** 2, 0.0).sum(axis=0) / np.maximum(count - 1, 1)
+    f_std = np.sqrt(var) / np.sqrt(many)  # the scatter over segments, of the whole record
     ref = shapes / np.max(np.abs(shapes), axis=0)
-    dev = seg_s - ref[None]
-    s_std = np.sqrt(np.nanmean(dev**2, axis=(0, 1))) / np.sqrt(np.maximum(count, 1))
-    s_std = np.where(np.isfinite(s_std) & (s_std > 0), s_std, 0.05)
-    return np.maximum(f_std, 1e-6 * f), np.maximum(s_std, 1e-6), count
+    dev = np.where(np.isfinite(seg_s), seg_s - ref[None], 0.0)
+    entries = np.isfinite(seg_s).sum(axis=(0, 1))
+    s_std = np.sqrt(np.sum(dev**2, axis=(0, 1)) / np.maximum(entries, 1)) / np.sqrt(many)
+    s_std = np.where((entries > 0) & (s_std > 0), s_std, 0.05)
+    return np.maximum(f_std, 1e-6 * f), np.maximum(s_std, 1e-6), count / segments
 
 
 def write_records(rec, path, *, binary=False):
