@@ -49,7 +49,7 @@ from search.stats import residuals
 
 from .diagnose import diagnose
 from .independent import MATERIALS, score
-from .reference import shifted
+from .reference import calibrate, diagnose_calibrated, shifted
 
 __all__ = ["RefCase", "cases", "format_reference", "run_reference", "update"]
 
@@ -302,7 +302,8 @@ def run_case(case, executor=None, baseline=True, alone=True):
     noise = ({"noise_freq": case.noise_freq, "noise_shape": case.noise_shape}
              if case.stated else {})
     t0 = time.perf_counter()
-    d = diagnose(case.nominal, now, reference=ref, executor=executor, **noise)
+    cal = calibrate(case.nominal, ref, **noise)  # shared with the updating baseline
+    d = diagnose_calibrated(cal, now, ref, executor=executor, **noise)
     t_diag = time.perf_counter() - t0
     with_ref = score(d, case, hidden)
     if alone:
@@ -312,10 +313,7 @@ def run_case(case, executor=None, baseline=True, alone=True):
            **with_ref, "alone": alone, "calibration": d.calibration["chosen"],
            "held_error": _held_error(d), "time": t_diag}
     if baseline:
-        from gap.reference import calibrate  # the same calibration the diagnosis made
-
         t0 = time.perf_counter()
-        cal = calibrate(case.nominal, ref, **noise)
         md, _ = shifted(cal.response, ref, now)
         levels = (d.noise["freq"], d.noise["shape"] or 1.0)
         train = [m - 1 for m in d.modes_used["train"]]

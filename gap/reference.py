@@ -56,7 +56,7 @@ from .diagnose import DiagnosisError, diagnose, prepare
 from .effects import EFFECTS, Effect, support_flexibility
 
 __all__ = ["Calibration", "calibrate", "calibration_effects", "change_library",
-           "diagnose_change", "same_structure", "shifted"]
+           "diagnose_calibrated", "diagnose_change", "same_structure", "shifted"]
 
 # an end sensor moving by less than this fraction of a mode's peak stands still (a
 # support), by more than MOVING it moves (a free end); between the two it is a support
@@ -371,7 +371,7 @@ def shift_noise(reference, measured, rows, shifted_md, *, noise_freq=None,
     ss = both(sa, sb, ka, kb) if shifted_md.shapes is not None else None
     if sf is None and ss is None:
         return None, wide
-    src = a.sources if a.sources == b.sources else b.sources
+    src = b.sources  # the measured state's, where the two states' sources differ
     f_hz = None if sf is None else tuple(float(v) for v in sf * shifted_md.frequencies_hz)
     return Noise(None if sf is None else float(np.median(sf)),
                  None if ss is None else float(np.median(ss)),
@@ -412,6 +412,20 @@ def diagnose_change(nominal, measured, reference, *, noise_freq=None, noise_shap
     cal = calibrate(nominal, reference, noise_freq=noise_freq, noise_shape=noise_shape,
                     noise_prior=noise_prior, noise=noise, alpha=alpha, n_elements=n_elements,
                     cache=options.get("cache"))
+    return diagnose_calibrated(cal, measured, reference, noise_freq=noise_freq,
+                               noise_shape=noise_shape, noise_prior=noise_prior, noise=noise,
+                               alpha=alpha, n_elements=n_elements, library=library, **options)
+
+
+def diagnose_calibrated(cal, measured, reference, *, noise_freq=None, noise_shape=None,
+                        noise_prior=None, noise=None, alpha=ALPHA, n_elements=30,
+                        library=EFFECTS, **options):
+    """:func:`diagnose_change` from a :class:`Calibration` already made on ``reference``
+    (a tracker's, for every epoch after the reference; a bench's, shared with its
+    baseline)."""
+    why = same_structure(reference, measured, cal.nominal.length)
+    if why is not None:
+        raise DiagnosisError(why)
     md, rows = shifted(cal.response, reference, measured)
     shift, prior = shift_noise(reference, measured, rows, md, noise_freq=noise_freq,
                                noise_shape=noise_shape, noise_prior=noise_prior, noise=noise)

@@ -382,12 +382,14 @@ class Tracker:
 
     def _changed(self, measured):
         """The change of ``measured`` since the reference, as an epoch records it."""
-        from gap import diagnose
+        from gap.reference import diagnose_calibrated
 
-        nominal, ref, noise, _ = self.change
-        d = diagnose(nominal, measured, reference=ref, noise=noise, alpha=self.alpha,
-                     noise_prior=self.noise_prior, noise_freq=self.noise["noise_freq"],
-                     noise_shape=self.noise["noise_shape"], executor=self.executor).to_dict()
+        _, ref, noise, cal = self.change  # calibrated once, at the reference
+        d = diagnose_calibrated(cal, measured, ref, noise=noise, alpha=self.alpha,
+                                noise_prior=self.noise_prior,
+                                noise_freq=self.noise["noise_freq"],
+                                noise_shape=self.noise["noise_shape"],
+                                executor=self.executor).to_dict()
         return {k: d[k] for k in ("effect", "location", "location_interval", "parameters",
                                   "uncertainty", "probabilities", "equivalent", "p_value",
                                   "testable", "untestable_reason", "location_likelihood",
