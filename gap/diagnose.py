@@ -42,6 +42,7 @@ from scipy.optimize import minimize_scalar
 
 from models.beam import Beam, elements_for
 from models.cache import ModelCache
+from models.measured.bending import set_aside
 from models.modal import ModalData, aliased_modes, mismatch_message, scale_mismatch
 from models.sensitivity import modal_sensitivities
 from search.evidence import EQUIVALENT_ODDS, within_odds
@@ -103,6 +104,8 @@ class Diagnosis:
       ``testable``: whether that p-value is a test, ``untestable_reason`` why not;
       ``location_likelihood``: with fewer than three modes or frequencies alone, per
       located candidate, ``[[x (m), relative likelihood], ...]`` along the beam;
+    - ``set_aside``: the measured modes that are not bending modes, each
+      ``{"frequency_hz", "kind", "reason"}`` (:func:`models.measured.bending.set_aside`);
     - ``verdict`` (the :class:`GapVerdict`), ``beam`` (the nominal grown by the effect,
       None when none explains), ``profile`` (x, residual-force profile, growth) and
       ``strain_energy`` (element mid-points, change) for plots.
@@ -138,6 +141,7 @@ class Diagnosis:
     length: float | None = None
     calibration: dict | None = None  # a change from a reference: what it fixed
     reference: dict | None = None  # ... its file, the mode pairs used
+    set_aside: list = field(default_factory=list)  # modes that are not bending modes
 
     def to_dict(self):
         """The JSON object of ``tvsid gap --json`` (exactly its keys)."""
@@ -153,14 +157,21 @@ class Diagnosis:
                 "evidence_only": self.evidence_only, "testable": self.testable,
                 "untestable_reason": self.untestable_reason,
                 "location_likelihood": self.location_likelihood,
+                "set_aside": self.set_aside,
                 **({} if self.calibration is None else {"calibration": self.calibration,
                                                          "reference": self.reference})}
 
 
 def diagnose(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=None,
              alpha=ALPHA, pairs=True, n_elements=30, executor=None, effects=None,
-             library=EFFECTS, cache=None, noise_prior=None, noise=None, reference=None):
+             library=EFFECTS, cache=None, noise_prior=None, noise=None, reference=None,
+             offsets=None):
     """Diagnose the gap between the ``nominal`` Beam and ``measured`` ModalData.
+
+    Only bending modes are diagnosed: a measured mode that is not one (torsion, a shape
+    no bending mode of the nominal has, a second mode where the bending sequence holds
+    one) is set aside first, with its reason (:func:`models.measured.bending.set_aside`;
+    ``offsets``: the sensors' y across the width, m, when some are off the centreline).
 
     ``reference``: a measurement (ModalData) of the structure's reference state (as built,
     intact): the change since then is diagnosed instead, from the nominal calibrated on it
@@ -190,6 +201,7 @@ def diagnose(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=No
                                alpha=alpha, n_elements=n_elements, library=library,
                                holdout=holdout, pairs=pairs, executor=executor,
                                effects=effects, cache=cache)
+    measured, aside = bending_modes(nominal, measured, offsets, cache)
     problem = prepare(nominal, measured, holdout=holdout, noise_freq=noise_freq,
                       noise_shape=noise_shape, alpha=alpha, pairs=pairs,
                       n_elements=n_elements, effects=effects, library=library, cache=cache,
@@ -207,7 +219,29 @@ def diagnose(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=No
         problem = problem.reweighted(full)
         fits = fit(problem, effects, found, executor=executor, earlier=fits)
         judged = judge(problem, fits)
-    return report(problem, found, fits, select(judged))
+    d = report(problem, found, fits, select(judged))
+    d.set_aside = aside
+    return d
+
+
+def bending_modes(nominal, measured, offsets=None, cache=None):
+    """``(measured's bending modes, the others set aside with their reasons)``, against the
+    nominal's bending modes over the measured band and past it; a DiagnosisError when no
+    mode is left."""
+    if measured.shapes is None:
+        return measured, []
+    x = measured.positions
+    n = measured.n_modes + 3
+    try:
+        base = (cache if cache is not None else ModelCache()).modal_data(
+            nominal, elements_for(nominal, n, at_least=30, error=MODEL_PRECISION), n, x)
+    except ValueError:  # a nominal past buckling: prepare says so
+        return measured, []
+    kept, aside = set_aside(measured, base, offsets=offsets)
+    if kept is None:
+        raise DiagnosisError(f"{measured.source}: no mode left to diagnose: every one is "
+                             f"set aside ({'; '.join(a['reason'] for a in aside)})")
+    return kept, aside
 
 
 @dataclass(frozen=True)

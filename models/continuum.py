@@ -22,14 +22,17 @@ from .modal import ModalData, normalize_shapes
 __all__ = ["check_plain", "clamped_modes", "plane_stress_modal_data"]
 
 
-def clamped_modes(basis, K, M, beam, n_want):
+def clamped_modes(basis, K, M, beam, n_want, held=None):
     """The ``n_want`` lowest eigenpairs ``(omega^2, full-length vectors)`` of ``K, M``
-    on ``basis``, each clamped end's face (x = 0 or L) fixed, ascending.  The start vector
+    on ``basis``, each clamped end's face (x = 0 or L) fixed -- where ``held(x)`` (the
+    points' coordinates, rows x, y, z) is true, if given -- ascending; the vectors are
+    mass-normalised.  The start vector
     is seeded: ARPACK's own is random, and a truth that differed in its 12th digit from
     run to run made the gap-bench's answers on a notch differ between runs."""
     from skfem import condense
 
-    fixed = [basis.get_dofs(lambda x, x0=x0: np.isclose(x[0], x0)).flatten()
+    fixed = [basis.get_dofs(lambda x, x0=x0: np.isclose(x[0], x0)
+                            & (True if held is None else held(x))).flatten()
              for side, x0 in (("left", 0.0), ("right", beam.length))
              if getattr(beam, side) == "clamped"]
     D = np.concatenate(fixed) if fixed else np.array([], dtype=int)

@@ -24,7 +24,7 @@ import scipy.linalg
 from ..modal import ModalDataError
 from .uff import node_positions, read_sets
 
-__all__ = ["FORMS", "FRFs", "frf_of", "frfs_of_sets", "rayleigh", "read_frf", "write_frf"]
+__all__ = ["FORMS", "FRFs", "frf_of", "frf_of_modes", "frfs_of_sets", "rayleigh", "read_frf", "write_frf"]
 
 # UFF 58 ordinate specific data type -> FRF form (denominator: 13, excitation force)
 FORMS = {8: "receptance", 11: "mobility", 12: "accelerance"}
@@ -302,3 +302,25 @@ def frf_of(fe, positions, reference, frequencies_hz, *, C=None, noise=0.0, rng=N
     ref_node = int(nodes[at[0]]) if at.size else int(nodes.max()) + 1  # off the sensors
     return FRFs(f, H, nodes, positions, reference=(ref_node, 3), direction=3,
                 source=f"FRFs of {fe!r}")
+
+
+def frf_of_modes(frequencies_hz, shapes, reference_shape, damping, lines_hz, positions, *,
+                 reference_node=None, noise=0.0, rng=None, source="FRFs of modes"):
+    """Accelerance FRFs by modal superposition: ``shapes`` (sensors, modes) and
+    ``reference_shape`` (modes,) mass-normalised (m/sqrt(kg)) at the responses and at the
+    force, modal ``damping`` ratios; ``noise`` as :func:`frf_of`.  The force acts at
+    ``reference_node`` (a response's node number, 1-based) or off the sensors."""
+    f = np.asarray(lines_hz, float)
+    w = 2 * np.pi * f[None, :]
+    wn = 2 * np.pi * np.asarray(frequencies_hz, float)[:, None]
+    z = np.broadcast_to(np.asarray(damping, float), wn.shape[:1])[:, None]
+    receptance = 1.0 / (wn**2 - w**2 + 2j * z * wn * w)
+    H = -(w**2) * ((np.asarray(shapes) * np.asarray(reference_shape)[None, :]) @ receptance)
+    if noise:
+        rng = np.random.default_rng(rng)
+        H = H + noise * abs(H) * (rng.standard_normal(H.shape)
+                                  + 1j * rng.standard_normal(H.shape)) / np.sqrt(2)
+    nodes = np.arange(1, len(positions) + 1)
+    ref = int(reference_node) if reference_node is not None else len(positions) + 1
+    return FRFs(f, H, nodes, np.asarray(positions, float), reference=(ref, 3), direction=3,
+                source=source)
