@@ -24,7 +24,8 @@ import scipy.linalg
 from ..modal import ModalDataError
 from .uff import node_positions, read_sets
 
-__all__ = ["FORMS", "FRFs", "frf_of", "frf_of_modes", "frfs_of_sets", "rayleigh", "read_frf", "write_frf"]
+__all__ = ["FORMS", "FRFs", "frf_of", "frf_of_modes", "frfs_of_sets", "rayleigh", "read_frf",
+           "write_frf"]
 
 # UFF 58 ordinate specific data type -> FRF form (denominator: 13, excitation force)
 FORMS = {8: "receptance", 11: "mobility", 12: "accelerance"}
