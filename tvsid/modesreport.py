@@ -26,6 +26,9 @@ def format_extraction(e):
         out.append(f"{j + 1:>4} {m.frequencies_hz[j]:>11.4f} {e.uncertainty_hz[j]:>9.4f} "
                    f"{100 * m.damping_ratios[j]:>9.3f} {e.stable_orders[j]:>4} orders "
                    f"{e.correlation[j]:>8.4f}")
+    if e.set_aside:
+        out += ["", "set aside (not passed on as modes):"]
+        out += [f"  {a['frequency_hz']:.4f} Hz: {a['reason']}" for a in e.set_aside]
     return "\n".join(out)
 
 

@@ -20,11 +20,19 @@ sdypy-EMA's own padding of the lines below the first one (``np.arange(0, f0, df)
 add one line too many in floating point and shift every pole by one line (1% at 5 Hz with
 0.05 Hz lines, seen here); the lines are padded here instead.
 
+With every mode of the band asked for (no ``n_modes``, no ``near``), each peak of an FRF
+that stands more than ``PEAK_RATIO`` (3) times above that FRF's RMS over the band must
+become a mode or be set aside with its reason: a peak no cluster lies within 2% of (a low
+mode beside strong higher ones, which LSCF over a wide band misses at its orders) is sought
+again by LSCF on its own window (a factor ``PEAK_WINDOW`` either side).
+
 Modal constants come from sdypy-EMA's LSFD (with lower and upper residuals) on the chosen
 poles; real normal modes from its Gladwell-Ahmadian-Ismail rotation.  Every mode is
 checked before it is returned: frequency finite, positive and in the band, damping in
 (0, ``max_damping``), shape finite and not zero, and the FRFs rebuilt from the modes match
-the measured ones near each mode (correlation, per mode, reported).
+the measured ones near each mode (correlation, per mode, reported).  A mode that fails is
+an error when modes were asked for, else set aside with its reason
+(:attr:`Extraction.set_aside`).
 """
 
 from __future__ import annotations
@@ -56,10 +64,13 @@ class Extraction:
     frfs: object
     band: tuple
     axis: dict | None = None  # how the frequency axis was snapped to its grid, or None
+    # peaks that stand out of the FRFs and became no mode, each with its reason
+    set_aside: tuple = ()
 
     def to_dict(self):
         m = self.modal
         return {"band_hz": list(self.band), "axis_snapped": self.axis,
+                "set_aside": list(self.set_aside),
                 "frequencies_hz": m.frequencies_hz.tolist(),
                 "uncertainty_hz": self.uncertainty_hz.tolist(),
                 "damping_ratios": m.damping_ratios.tolist(),
@@ -68,6 +79,12 @@ class Extraction:
                 "positions": m.positions.tolist(),
                 "converted_from": list(self.frfs.converted_from)}
 
+
+# an FRF's line more than this many times its RMS over the band is a peak that must
+# become a mode or be set aside with its reason; the window (a factor either side) in
+# which a peak no pole of the whole band explains is sought again
+PEAK_RATIO = 3.0
+PEAK_WINDOW = 1.25
 
 # the relative precision a file can hold a frequency to: pyuff writes abscissae as E13.5
 # (6 significant digits, half a unit of the last: 5e-6), with room to spare
@@ -168,6 +185,28 @@ def _choose(clusters, band, n_modes, near):
     return sorted(chosen, key=lambda c: c["frequency_hz"])
 
 
+def _peaks(H, freq, band):
+    """``[(f, ratio, row)]``: the lines where an FRF stands more than PEAK_RATIO times
+    above its RMS over the band (a prominent local maximum), one per peak within 2%."""
+    from scipy.signal import find_peaks
+
+    k = np.flatnonzero((freq >= band[0]) & (freq <= band[1]))
+    found = []
+    for row, h in enumerate(abs(H[:, k])):
+        rms = float(np.sqrt(np.mean(h**2)))
+        at, _ = find_peaks(h, height=PEAK_RATIO * rms, prominence=rms)
+        found += [(float(freq[k[i]]), float(h[i] / rms), row) for i in at]
+    found.sort()
+    peaks = []
+    for p in found:
+        if peaks and p[0] <= peaks[-1][0] * 1.02:
+            if p[1] > peaks[-1][1]:
+                peaks[-1] = p
+            continue
+        peaks.append(p)
+    return peaks
+
+
 def _correlation(H, R, freq, fn, zeta):
     """Correlation of measured and rebuilt FRFs within 3 half-power bandwidths of a mode."""
     half = max(3 * 2 * zeta * fn, 3 * (freq[1] - freq[0]))
@@ -226,17 +265,40 @@ def extract(frfs, band=None, n_modes=None, *, near=None, max_order=40, tol_freq=
     if not diagram["stable"].any():
         raise ExtractionError(f"{frfs.source}: no stable pole in the {where}")
     clusters = _clusters(diagram, tol_freq, min_orders)
+    for c in clusters:
+        c["pole"] = m.all_poles[diagram["index"][c["rep"], 0]][diagram["index"][c["rep"], 1]]
+    aside = []
+    if n_modes is None and near is None:
+        # a peak of the FRFs that no pole of the whole band explains (a low mode beside
+        # strong higher ones needs a higher order there) is sought on its own window
+        for fp, ratio, row in _peaks(H[:, k0:], freq, band):
+            if any(abs(c["frequency_hz"] / fp - 1) <= max(0.02, 3 * df / fp)
+                   for c in clusters):
+                continue
+            window = (max(band[0], fp / PEAK_WINDOW), min(band[1], fp * PEAK_WINDOW))
+            found = _window_clusters(H, axis, window, max_order, max_damping, tol_freq,
+                                     tol_damping, min_orders, fp, df)
+            if found is not None:
+                clusters.append(found)
+                continue
+            aside.append({"frequency_hz": fp, "kind": "peak",
+                          "reason": f"the FRF at node {int(frfs.nodes[row])} stands "
+                                    f"{ratio:.3g} times above its RMS at {fp:.4g} Hz, but "
+                                    f"no stable pole lies within 3% of it (LSCF on "
+                                    f"{window[0]:.4g}-{window[1]:.4g} Hz too)"})
     chosen = _choose(clusters, band, n_modes, near)
     # LSFD on every mode of the band, so the modes kept are fitted beside their neighbours
     fit = sorted(clusters, key=lambda c: c["frequency_hz"])
     keep = [next(i for i, c in enumerate(fit) if c is k) for k in chosen]
-    m.pole_ind = np.array([diagram["index"][c["rep"]] for c in fit], dtype=int)
+    m.all_poles = [np.array([c["pole"] for c in fit])]
+    m.pole_ind = np.array([(0, i) for i in range(len(fit))], dtype=int)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         R, A = m.get_constants(method="lsfd", f_lower=band[0], f_upper=band[1])
-        A = np.asarray(A)[:, keep]
+        R, A = _window_constants(m, fit, np.array(R), np.array(A))
+        A = A[:, keep]
         normal = sdypy_ema.normal_modes.complex_to_normal_mode(A)
-    poles = np.array([m.all_poles[j][i] for j, i in m.pole_ind[keep]])
+    poles = np.array([fit[i]["pole"] for i in keep])
     fn = abs(poles) / (2 * np.pi)
     zeta = -poles.real / abs(poles)
     # sdypy pads its axis with zero lines from 0 Hz and cuts it at `upper`: back to ours
@@ -245,19 +307,23 @@ def extract(frfs, band=None, n_modes=None, *, near=None, max_order=40, tol_freq=
     normal = np.asarray(normal, float).reshape(len(frfs.nodes), len(chosen))
     corr = np.array([_correlation(frfs.H, R, freq, f, z) for f, z in zip(fn, zeta,
                                                                           strict=True)])
+    every = n_modes is None and near is None
+    good = []
     for j, (f, z) in enumerate(zip(fn, zeta, strict=True)):
-        label = f"{frfs.source}: mode {j + 1} of the {where}"
-        if not (np.isfinite(f) and band[0] <= f <= band[1] and f > 0):
-            raise ExtractionError(f"{label}: frequency {f!r} Hz outside the band")
-        if not 0 < z < max_damping:
-            raise ExtractionError(f"{label} ({f:.4g} Hz): damping ratio {z:.3g} not in "
-                                  f"(0, {max_damping})")
-        if not np.all(np.isfinite(A[:, j])) or np.linalg.norm(A[:, j]) == 0:
-            raise ExtractionError(f"{label} ({f:.4g} Hz): LSFD gave no modal constants")
-        if corr[j] < min_correlation:
-            raise ExtractionError(f"{label} ({f:.4g} Hz): the rebuilt FRFs match the "
-                                  f"measured ones only to {corr[j]:.2f} there (need "
-                                  f"{min_correlation}); noise or a spurious pole")
+        why = _unfit(f, z, A[:, j], corr[j], band, max_damping, min_correlation)
+        if why is None:
+            good.append(j)
+        elif every:  # every mode found was asked for: one that fails is set aside
+            aside.append({"frequency_hz": float(f), "kind": "fit", "reason": why})
+        else:
+            raise ExtractionError(f"{frfs.source}: mode {j + 1} of the {where} "
+                                  f"({f:.4g} Hz): {why}")
+    if not good:
+        raise ExtractionError(f"{frfs.source}: no mode of the {where} passes its checks ("
+                              + "; ".join(f"{a['frequency_hz']:.4g} Hz: {a['reason']}"
+                                          for a in aside) + ")")
+    chosen = [chosen[j] for j in good]
+    fn, zeta, normal, corr = fn[good], zeta[good], normal[:, good], corr[good]
     order = np.argsort(fn)
     spread = np.array([c["spread_hz"] for c in chosen])[order]
     # each frequency's standard deviation (DESIGN.md's frequency_std): its spread across
@@ -268,7 +334,68 @@ def extract(frfs, band=None, n_modes=None, *, near=None, max_order=40, tol_freq=
                       frequency_std=np.maximum(spread, floor))
     return Extraction(modal, spread,
                       np.array([c["orders"] for c in chosen])[order], corr[order], diagram,
-                      R, frfs, band, snapped)
+                      R, frfs, band, snapped, tuple(aside))
+
+
+def _window_constants(m, fit, R, A):
+    """The constants of each mode found on its own window fitted again there (LSFD over
+    the whole band weights the lines by their magnitude: a weak low mode is lost among
+    strong higher ones), with the FRFs rebuilt over the window from that fit."""
+    from sdypy.EMA.EMA import LSFD
+
+    freq = np.asarray(m.freq)
+    for idx, c in enumerate(fit):
+        if "window" not in c:
+            continue
+        lo, hi = c["window"]
+        near = [i for i, d in enumerate(fit) if lo <= d["frequency_hz"] <= hi]
+        a, b = int(np.searchsorted(freq, lo)), int(np.searchsorted(freq, hi, "right"))
+        Aw, Rw, _, _ = LSFD(np.array([fit[i]["pole"] for i in near]), np.asarray(m.frf),
+                            freq, True, True, a, b, "accelerance")
+        A[:, idx] = Aw[:, near.index(idx)]
+        R[:, a:b] = Rw[:, a:b]
+    return R, A
+
+
+def _unfit(f, z, a, corr, band, max_damping, min_correlation):
+    """Why an extracted mode cannot be one (a sentence), or None."""
+    if not (np.isfinite(f) and band[0] <= f <= band[1] and f > 0):
+        return f"frequency {f!r} Hz outside the band"
+    if not 0 < z < max_damping:
+        return f"damping ratio {z:.3g} not in (0, {max_damping})"
+    if not np.all(np.isfinite(a)) or np.linalg.norm(a) == 0:
+        return "LSFD gave no modal constants"
+    if corr < min_correlation:
+        return (f"the rebuilt FRFs match the measured ones only to {corr:.2f} there (need "
+                f"{min_correlation}); noise or a spurious pole")
+    return None
+
+
+def _window_clusters(H, axis, window, max_order, max_damping, tol_freq, tol_damping,
+                     min_orders, fp, df):
+    """The stable cluster nearest ``fp`` (within 3%) of LSCF on ``window`` alone, with its
+    pole, or None."""
+    import sdypy.EMA as sdypy_ema
+
+    if window[1] - window[0] < 8 * df:
+        return None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        w = sdypy_ema.Model(frf=H, freq=axis, lower=window[0],
+                            upper=min(window[1] + 2 * df, axis[-1]),
+                            pol_order_high=int(max_order), frf_form="accelerance")
+        w.get_poles("lscf", show_progress=False)
+    diagram = _diagram(w, window, max_damping, tol_freq, tol_damping)
+    if not diagram["stable"].any():
+        return None
+    near = [c for c in _clusters(diagram, tol_freq, min_orders)
+            if abs(c["frequency_hz"] / fp - 1) <= 0.03]
+    if not near:
+        return None
+    c = min(near, key=lambda c: abs(c["frequency_hz"] - fp))
+    j, i = diagram["index"][c["rep"]]
+    c["pole"], c["window"] = w.all_poles[j][i], window
+    return c
 
 
 def extract_modes(frfs, band=None, n_modes=None, **options):

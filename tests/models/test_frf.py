@@ -252,3 +252,51 @@ def test_a_band_from_0_hz_is_extracted_on_the_default_band(tmp_path):
     e = extract(read_frf(tmp_path / "from0.uff"))
     assert e.band[0] == pytest.approx(0.05)
     assert np.allclose(e.modal.frequencies_hz[:5], fn, rtol=2e-3)
+
+
+def _weak_fundamental(scale):
+    """FRFs by modal superposition: 7 modes to 1.7 kHz on 0.25 Hz lines, the first at
+    14.6 Hz with a modal constant ``scale`` times the others' (a low fundamental beside
+    strong higher modes), 2% noise."""
+    from models.measured.frf import frf_of_modes
+
+    fn = np.array([14.6, 93.9, 262.0, 515.0, 850.0, 1270.0, 1700.0])
+    phi = 0.3 * np.sin((np.arange(1, 8) - 0.5) * np.pi * SENSORS[:, None])
+    phi[:, 0] *= scale
+    return fn, frf_of_modes(fn, phi, phi[6], 0.005, np.arange(0.0, 1600.25, 0.25), SENSORS,
+                            noise=0.02, rng=3)
+
+
+def test_every_peak_above_three_rms_becomes_a_mode():
+    # at LSCF orders up to 40 over 0-1600 Hz the 14.6 Hz fundamental was missed without
+    # a word (93.9 Hz came first); its peak stands over 3 times the FRFs' RMS, so it is
+    # sought again on its own window
+    from models.measured.ema import PEAK_RATIO, _peaks
+
+    fn, frfs = _weak_fundamental(0.6)
+    low = [p for p in _peaks(frfs.H, frfs.frequencies_hz, (0.25, 1600)) if p[0] < 20]
+    assert low and low[0][1] > PEAK_RATIO  # the test's premise: a peak above 3 RMS
+    e = extract(frfs, max_order=20)
+    md = e.modal
+    assert md.n_modes == 6 and e.set_aside == ()
+    # the fundamental spans less than a line (half-power band 0.15 Hz on 0.25 Hz lines):
+    # within its reported standard deviation, the others within 0.2%
+    assert abs(md.frequencies_hz[0] - fn[0]) < 2 * md.frequency_std[0]
+    assert np.allclose(md.frequencies_hz[1:], fn[1:6], rtol=2e-3)
+    phi = np.sin((np.arange(1, 7) - 0.5) * np.pi * SENSORS[:, None])
+    assert np.all(np.diag(mac(md.shapes, phi)) > 0.98)
+
+
+def test_a_mode_that_fails_its_checks_is_set_aside_with_its_reason():
+    # a weak fundamental (its constant 0.5 of the others', peaks under the RMS) is fitted
+    # poorly: with every mode asked for it is set aside, named, and the others returned;
+    # asked for by number it is an error
+    fn, frfs = _weak_fundamental(0.5 / 3)
+    e = extract(frfs)
+    assert np.allclose(e.modal.frequencies_hz[-5:], fn[1:6], rtol=2e-3)
+    assert [a["kind"] for a in e.set_aside] == ["fit"]
+    assert e.set_aside[0]["frequency_hz"] == pytest.approx(fn[0], rel=0.01)
+    assert "rebuilt FRFs match the measured ones only to" in e.set_aside[0]["reason"]
+    assert e.to_dict()["set_aside"] == list(e.set_aside)
+    with pytest.raises(ExtractionError, match="only to"):
+        extract(frfs, near=list(fn[:3]))
