@@ -183,13 +183,11 @@ def frfs_of_sets(files, *, direction=None, positions=None):
                         f"{path}: dataset 58 #{found} (node {node}) has another frequency "
                         f"axis ({x.size} lines, {x[0]:.6g}-{x[-1]:.6g} Hz) than {first[0]} "
                         f"({first[1].size} lines, {first[1][0]:.6g}-{first[1][-1]:.6g} Hz)")
-                elif ref != first[2]:
-                    raise ModalDataError(
-                        f"{path}: dataset 58 #{found} (node {node}) has reference {ref}, "
-                        f"{first[0]} has {first[2]}; one reference (SIMO) is supported")
-                rows.append((node, d, form, data, path))
+                rows.append((node, d, form, data, path, ref))
         if not found:
             raise ModalDataError(f"{path}: no dataset 58 (FRFs) in the file")
+    reference = _reference(rows, first)
+    rows = [r[:5] for r in rows]
     dirs = sorted({abs(r[1]) for r in rows})
     if direction is None:
         if len(dirs) > 1:
@@ -212,9 +210,29 @@ def frfs_of_sets(files, *, direction=None, positions=None):
                   for _, d, form, data, _ in rows])
     order = np.argsort(x, kind="stable")
     return FRFs(freq, H[order], np.array([r[0] for r in rows])[order], x[order],
-                reference=first[2], direction=direction,
+                reference=reference, direction=direction,
                 converted_from=tuple(sorted({r[2] for r in rows})),
                 source=", ".join(map(str, paths)))
+
+
+def _reference(rows, first):
+    """The one reference of the rows (a roving-accelerometer set), or, for a roving-hammer
+    set (one response, the force at every point), that response, each row turned into
+    the FRF of its force point by reciprocity (H_rs = H_sr, the two directions' signs
+    folded into the row's): ``rows`` are changed in place."""
+    refs = {r[5] for r in rows}
+    if len(refs) == 1:
+        return first[2]
+    responses = {(r[0], abs(r[1])) for r in rows}
+    if len(responses) > 1:
+        path = rows[0][4]
+        raise ModalDataError(f"{path}: FRFs of {len(refs)} references and {len(responses)} "
+                             f"responses (MIMO); one reference (a roving accelerometer) or "
+                             f"one response (a roving hammer) is supported")
+    node, d = rows[0][0], rows[0][1]
+    for i, (_, rd, form, data, path, (ref_node, ref_dir)) in enumerate(rows):
+        rows[i] = (ref_node, int(np.sign(rd)) * ref_dir, form, data, path, (node, d))
+    return (node, abs(d))
 
 
 def write_frf(frfs, path, *, form="accelerance", binary=False):

@@ -169,8 +169,8 @@ def test_malformed_files_name_the_file(tmp_path):
     with pytest.raises(ModalDataError, match=r"noref\.uff: .* no reference"):
         read_frf(_write58(tmp_path / "noref.uff", [(1, x, h)], over={1: dict(ref_node=0,
                                                                            ref_dir=0)}))
-    with pytest.raises(ModalDataError, match=r"tworef\.uff: .* reference \(2, 3\).* one "
-                                             r"reference \(SIMO\)"):
+    with pytest.raises(ModalDataError, match=r"tworef\.uff: FRFs of 2 references and 2 "
+                                             r"responses \(MIMO\)"):
         read_frf(_write58(tmp_path / "tworef.uff", [(1, x, h), (2, x, h)],
                           over={2: dict(ref_node=2)}))
     with pytest.raises(ModalDataError, match=r"dirs\.uff: FRFs in directions \[2, 3\]"):
@@ -300,3 +300,32 @@ def test_a_mode_that_fails_its_checks_is_set_aside_with_its_reason():
     assert e.to_dict()["set_aside"] == list(e.set_aside)
     with pytest.raises(ExtractionError, match="only to"):
         extract(frfs, near=list(fn[:3]))
+
+
+def test_roving_hammer_sets_read_like_roving_accelerometer_ones(cantilever, tmp_path):
+    # a roving hammer: one accelerometer (at the tip, node 10, mounted upside down: -z)
+    # and the force at every point, one file per hit; by reciprocity H(tip, j) = H(j, tip)
+    _, f0, shapes, frfs = cantilever
+    files = []
+    for k, node in enumerate(frfs.nodes):
+        d = dict(binary=0, func_type=4, rsp_node=10, rsp_dir=-3, ref_node=int(node),
+                 ref_dir=3, ord_data_type=6, num_pts=FREQ.size, abscissa_spacing=1,
+                 abscissa_min=FREQ[0], abscissa_inc=FREQ[1] - FREQ[0],
+                 abscissa_spec_data_type=18, ordinate_spec_data_type=12,
+                 orddenom_spec_data_type=13, data=-frfs.H[k], x=FREQ, id1="hit",
+                 rsp_ent_name="b", ref_ent_name="b", ver_num=0, load_case_id=0,
+                 z_axis_value=0.0, z_axis_spec_data_type=0)
+        n = frfs.nodes
+        sets = [pyuff.prepare_15(node_nums=n, def_cs=np.ones(n.size, int),
+                                 disp_cs=np.ones(n.size, int), color=np.ones(n.size, int),
+                                 x=frfs.positions, y=0.0 * n, z=0.0 * n,
+                                 return_full_dict=True), pyuff.prepare_58(**d)]
+        files.append(tmp_path / f"hit{node}.uff")
+        pyuff.UFF(str(files[-1])).write_sets(sets, mode="overwrite")
+    back = read_frf(files)
+    assert back.reference == (10, 3) and back.driving_point == 9
+    assert back.nodes.tolist() == frfs.nodes.tolist()
+    assert np.allclose(back.H, frfs.H, rtol=1e-9, atol=0)
+    md = extract(back, (3.0, 400.0), n_modes=5).modal
+    assert np.all(abs(md.frequencies_hz / f0 - 1) < 0.005)
+    assert np.all(np.diag(mac(md.shapes, shapes)) > 0.98)
