@@ -321,10 +321,11 @@ def summarize(rows, n, seed):
 
 
 def format_independent(result):
+    parts = [f"noise {name} {100 * result[key]:.1f}%" for key, name in
+             (("stated", "stated"), ("unstated", "estimated")) if result[key] is not None]
     out = [f"gap-bench on independent physics: {result['cases']} cases, seed {result['seed']}",
-           f"right: {100 * result['right']:.1f}% (noise stated {100 * result['stated']:.1f}%, "
-           f"estimated {100 * result['unstated']:.1f}%); wrong with probability >= 0.9: "
-           f"{100 * result['confident_wrong_fraction']:.1f}% of cases",
+           f"right: {100 * result['right']:.1f}% ({', '.join(parts)}); wrong with "
+           f"probability >= 0.9: {100 * result['confident_wrong_fraction']:.1f}% of cases",
            "largest localization error: " + (
                "-" if result["localization_error_max"] is None
                else f"{100 * result['localization_error_max']:.1f}% of L")

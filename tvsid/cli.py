@@ -232,8 +232,13 @@ def _gap_bench(args):
     if args.baseline is not None and args.suite != "reference":
         raise UsageError(f"--baseline {args.baseline}: only the reference suite has one "
                          f"(--suite reference)")
-    if args.suite in ("independent", "reference"):
-        if args.suite == "independent":
+    if args.suite in ("independent", "reference", "virtual"):
+        if args.suite == "virtual":
+            from gap.virtual import format_virtual as text
+            from gap.virtual import run_virtual as run
+
+            n = (args.cases or 14) * 2  # two inputs per case: the bar counts chains
+        elif args.suite == "independent":
             from gap.independent import format_independent as text
             from gap.independent import run_independent as run
 
@@ -248,12 +253,14 @@ def _gap_bench(args):
             run = partial(run_reference, baseline=args.baseline == "updating")
         bar = tqdm(total=n, desc="tvsid gap-bench", unit="case", file=sys.stderr,
                    disable=None)
+        count = n // 2 if args.suite == "virtual" else n
         with executor(args.scheduler, args.workers) as ex:
             if ex is None:
                 with ThreadPoolExecutor(2) as pool:
-                    result = run(n, args.seed, executor=pool, progress=lambda r: bar.update(1))
+                    result = run(count, args.seed, executor=pool,
+                                 progress=lambda r: bar.update(1))
             else:
-                result = run(n, args.seed, executor=ex, progress=lambda r: bar.update(1))
+                result = run(count, args.seed, executor=ex, progress=lambda r: bar.update(1))
         bar.close()
         return result, text
     total = min(args.cases or len(cases()), len(cases()))
@@ -628,18 +635,20 @@ def _calibrate_args(parser):
 
 def _gap_bench_args(parser):
     parser.add_argument("--suite", default="independent",
-                        choices=["independent", "reference", "library"],
+                        choices=["independent", "reference", "virtual", "library"],
                         help="independent: truths of another form than every candidate, "
                              "parameters drawn, noise stated and estimated (default); "
                              "reference: changes diagnosed from a measured reference state, "
-                             "beside the nominal alone; library: the effects at set "
-                             "strengths and places")
+                             "beside the nominal alone; virtual: FRFs and ambient records "
+                             "of 3-D solids through extraction to the diagnosis (the solids "
+                             "cached under $TVSID_CACHE or ~/.cache/tvsid); library: the "
+                             "effects at set strengths and places")
     parser.add_argument("--baseline", default=None, choices=["updating"],
                         help="reference suite: run sensitivity-based model updating (element "
                              "stiffness factors, Tikhonov, GCV) side by side")
     parser.add_argument("--cases", type=_count, default=None,
                         help="how many cases (independent: default 44; reference: 42; "
-                             "library: a seeded subset, default all)")
+                             "virtual: 14; library: a seeded subset, default all)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the noise and the subset")
 
 

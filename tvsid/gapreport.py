@@ -36,6 +36,9 @@ def format_diagnosis(d):
         out += [format_calibration(d.calibration),
                 f"the change is read on the shifts from the reference (mode <- reference "
                 f"mode: {pairs})", ""]
+    if d.set_aside:
+        out += ["set aside (not bending modes of the beam):"]
+        out += [f"  {a['frequency_hz']:.4f} Hz: {a['reason']}" for a in d.set_aside] + [""]
     out += [f"nominal: {d.nominal}",
            f"modes: train {d.modes_used['train']}, held out {d.modes_used['heldout']}",
            f"gap before (noise units): train {d.gap_before['train']:.2f}, held out "

@@ -49,7 +49,9 @@ def test_gap_json_has_exactly_the_keys(files, tmp_path):
                         "parameters", "gap_after", "shrink_heldout", "ranking", "noise",
                         "probabilities", "equivalent", "uncertainty", "location_interval",
                         "at_bound", "p_value", "evidence_only", "testable",
-                        "untestable_reason", "location_likelihood", "location_alternatives"}
+                        "untestable_reason", "location_likelihood", "location_alternatives",
+                        "set_aside"}
+    assert out["set_aside"] == []
     assert out["noise"]["sources"] == {"freq": "prior", "shape": "stated"}
     assert abs(sum(out["probabilities"].values()) - 1) < 1e-9 and out["at_bound"] is False
     assert out["effect"] == "added_mass" and out["location"] == pytest.approx(0.8, abs=0.12)

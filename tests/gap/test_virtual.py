@@ -1,0 +1,69 @@
+"""The virtual modal test chain on a 3-D solid (gap.virtual): FRFs and ambient records
+written through pyuff and read back, modes extracted, the torsional mode set aside, the
+bending modes found within their reported uncertainty, the diagnosis never confidently
+wrong.  The seeded subset of ``tvsid gap-bench --suite virtual``."""
+
+import numpy as np
+import pytest
+
+from gap.virtual import cases, chain_scores, run_case, truth_modes
+from models.beam import Beam
+from models.modal import ModalData
+from models.solid import solid_modes
+from models.transfer import transfer_modal_data
+
+
+@pytest.fixture(autouse=True)
+def cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("TVSID_CACHE", str(tmp_path / "cache"))
+
+
+def test_the_solid_converges_and_stays_near_beam_theory():
+    # mesh convergence along the beam (24 -> 48 elements) within 0.5% for the bending
+    # modes to 1.2 kHz (0.2-0.4%; 0.5% at the fifth), and within 2% of exact Euler-Bernoulli frequencies (transfer
+    # matrices) for a slender bar (L/h = 50: Timoshenko's correction is under 1%)
+    beam = Beam(0.5, 0.012, 0.01, 69e9, 2700, 0.33, "clamped", "free")
+    x = np.linspace(0.05, 0.5, 9)
+    points = np.column_stack([x, np.zeros_like(x)])
+    coarse, fine = (solid_modes(beam, 14, points, nx=n) for n in (24, 48))
+    fc, ff = (m.frequencies_hz[m.of_kind("bending")][:4] for m in (coarse, fine))
+    assert np.all(abs(fc / ff - 1) < 5e-3)
+    eb = transfer_modal_data(beam, 4, x).frequencies_hz
+    assert np.all(abs(ff / eb - 1) < 0.02)
+    assert {"torsion", "lateral"} <= set(fine.kinds)  # a solid has them; a beam has not
+
+
+def test_the_cache_serves_what_the_solve_gives(tmp_path):
+    case = cases(4, 0)[3]
+    first = truth_modes(case)
+    assert len(list((tmp_path / "cache" / "virtual").glob("*.npz"))) == 1
+    again = truth_modes(case)
+    assert np.array_equal(first.frequencies_hz, again.frequencies_hz)
+    assert first.kinds == again.kinds and np.array_equal(first.uz, again.uz)
+    other = cases(4, 1)[3]  # another beam: another entry, never the first's
+    assert not np.array_equal(truth_modes(other).frequencies_hz, first.frequencies_hz)
+    assert len(list((tmp_path / "cache" / "virtual").glob("*.npz"))) == 2
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["frf", "ambient"])
+def test_the_chain_from_records_to_the_diagnosis(kind, tmp_path):
+    case = cases(4, 0)[3]  # an aluminium beam with a slot a quarter deep at 0.56 L
+    row = run_case(case, kind, tmp_path)
+    assert row["bending_found"] == row["bending_in_band"] >= 5
+    assert max(row["error_sigmas"]) < 3
+    assert row["passed_wrongly"] == 0
+    assert [a["kind"] for a in row["set_aside"]] == ["torsion"]
+    assert row["right"] or (row["probability"] or 0) < 0.9  # never confidently wrong
+
+
+def test_chain_scores_count_a_torsional_mode_passed_on():
+    # the score bites: the same modes with the torsional one kept count it as passed on
+    case = cases(4, 0)[3]
+    modes = truth_modes(case)
+    keep = [j for j in range(modes.frequencies_hz.size) if modes.frequencies_hz[j] < 980
+            and modes.kinds[j] in ("bending", "torsion")]
+    md = ModalData(modes.frequencies_hz[keep], modes.uz[:-1, keep], case.sensors[:, 0],
+                   frequency_std=1e-3 * modes.frequencies_hz[keep])
+    s = chain_scores(case, modes, md, None)
+    assert s["passed_wrongly"] == 1 and s["bending_found"] == s["bending_in_band"]
