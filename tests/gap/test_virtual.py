@@ -20,8 +20,9 @@ def cache(tmp_path, monkeypatch):
 
 def test_the_solid_converges_and_stays_near_beam_theory():
     # mesh convergence along the beam (24 -> 48 elements) within 0.5% for the bending
-    # modes to 1.2 kHz (0.2-0.4%; 0.5% at the fifth), and within 2% of exact Euler-Bernoulli frequencies (transfer
-    # matrices) for a slender bar (L/h = 50: Timoshenko's correction is under 1%)
+    # modes to 1.2 kHz (0.2-0.4%; 0.5% at the fifth), and within 2% of exact
+    # Euler-Bernoulli frequencies (transfer matrices) for a slender bar (L/h = 50:
+    # Timoshenko's correction is under 1%)
     beam = Beam(0.5, 0.012, 0.01, 69e9, 2700, 0.33, "clamped", "free")
     x = np.linspace(0.05, 0.5, 9)
     points = np.column_stack([x, np.zeros_like(x)])
