@@ -39,6 +39,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import scipy.linalg
 
 from ..modal import ModalData, ModalDataError, mac
 from .uff import node_positions, read_sets, regular_file
@@ -172,11 +173,18 @@ def ssi_cov(y, fs, orders, block_rows):
     """Poles of SSI-cov at each model order in ``orders``: {order: (frequencies Hz,
     damping ratios, shapes (sensors x poles, real))}, the conjugate pairs and the
     unstable or overdamped poles left out."""
-    R = _covariances(y, 2 * block_rows)
+    R = np.asarray(_covariances(y, 2 * block_rows))
     m = y.shape[1]
-    T = np.block([[R[block_rows + i - j - 1] for j in range(block_rows)]
-                  for i in range(block_rows)])
-    U, s, _ = np.linalg.svd(T)
+    i = np.arange(block_rows)
+    # the block Toeplitz matrix: block (i, j) is R_{p + i - j} (R[k] holds lag k + 1)
+    T = R[block_rows + i[:, None] - i[None, :] - 1].transpose(0, 2, 1, 3).reshape(
+        block_rows * m, block_rows * m)
+    # only the leading singular vectors make the observability matrix: the eigenvectors
+    # of T T^T for its largest eigenvalues (the squared singular values)
+    k = min(max(orders), T.shape[0])
+    w, U = scipy.linalg.eigh(T @ T.T, subset_by_index=[T.shape[0] - k, T.shape[0] - 1],
+                             driver="evr")
+    s, U = np.sqrt(np.clip(w[::-1], 0.0, None)), U[:, ::-1]
     out = {}
     for n in orders:
         obs = U[:, :n] * np.sqrt(s[:n])
