@@ -237,6 +237,8 @@ def bending_modes(nominal, measured, offsets=None, cache=None):
             nominal, elements_for(nominal, n, at_least=30, error=MODEL_PRECISION), n, x)
     except ValueError:  # a nominal past buckling: prepare says so
         return measured, []
+    if scale_mismatch(measured.frequencies_hz, [base.frequencies_hz]) is not None:
+        return measured, []  # no measurement of this beam: check_nominal says so
     kept, aside = set_aside(measured, base, offsets=offsets)
     if kept is None:
         raise DiagnosisError(f"{measured.source}: no mode left to diagnose: every one is "

@@ -123,9 +123,11 @@ class Discrepancy:
     scales ``s_i = (h k_i)^2``, the growth of the section's shear and rotary inertia with
     the mode (Timoshenko's correction to an Euler-Bernoulli frequency is about 0.17 s_i
     for an isotropic rectangle); ``shape`` is a shape entry's, relative to the mode's
-    largest (a solid's section warps, a slot kinks it).  Priors log-uniform: ``a`` on
-    ``prior_a`` (1e-4, the models' numerical precision, to 1e-2), ``c`` on ``prior_c``
-    (1e-2 to 0.3), ``shape`` on ``prior_shape`` (1e-4 to 1e-2).
+    largest (a solid's section warps, a slot kinks it, a glued block stiffens its
+    footprint, a sensor sits within a few mm of where the file says: k dx, 3% at the
+    sixth mode of a 0.8 m beam for 2 mm).  Priors log-uniform: ``a`` on ``prior_a``
+    (1e-4, the models' numerical precision, to 1e-2), ``c`` on ``prior_c`` (1e-2 to
+    0.3), ``shape`` on ``prior_shape`` (1e-4 to 3e-2).
     Estimated from the best-fitting candidate's frequency residuals when the noise is
     known (``model``: which; ``interval``: the 90% intervals); else at its floor."""
 
@@ -135,7 +137,7 @@ class Discrepancy:
     shape: float = 0.0  # a shape entry's, relative to the mode's largest
     prior_a: tuple = (MODEL_PRECISION, 1e-2)
     prior_c: tuple = (1e-2, 0.3)
-    prior_shape: tuple = (1e-4, 1e-2)
+    prior_shape: tuple = (1e-4, 3e-2)
     model: str | None = None
     interval: dict | None = None
 

@@ -394,10 +394,12 @@ class Evidence:
         name = model.model
         rec = j[name]
         why = rec.untestable
-        if noise.model == "none":
-            why = ("the noise was estimated from this model's own residual (in the gap "
-                   "diagnosis), so its chi-square equals its degrees of freedom by "
-                   "construction")
+        if noise.model == "none" or (noise.discrepancy is not None
+                                     and noise.discrepancy.model == "none"):
+            what = "noise" if noise.model == "none" else "model discrepancy"
+            why = (f"the {what} was estimated from this model's own residual (in the gap "
+                   f"diagnosis), so its chi-square equals its degrees of freedom by "
+                   f"construction")
         passing = {n: r.bic for n, r in j.records.items() if r.passes(j.alpha)}
         equivalent = ([] if name not in passing else
                       sorted(n for n in within_odds(passing, name) if n != name))

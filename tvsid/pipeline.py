@@ -265,11 +265,16 @@ def identify(measured, space="beam", *, strategy="best-first", threshold=DEFAULT
     gap = None
     if diagnose_gap and (levels is None or not model.exact) and measured.n_modes >= 3:
         noise_freq, noise_shape = levels or (None, None)
+        known = None if levels is None or model.judgement is None else \
+            model.judgement.noise  # the identification's own (its sources kept)
+        if known is not None:
+            noise_freq = noise_shape = None
         gap = diagnose(beam, measured, noise_freq=noise_freq, noise_shape=noise_shape,
-                       alpha=alpha, executor=executor,
+                       noise=known, alpha=alpha, executor=executor,
                        noise_prior=getattr(objective, "prior", None))
-        if levels is None:  # one verdict: the model judged at the diagnosis's final noise
-            model = objective.at_noise(model, gap.verdict.judgement.noise, measured)
+        # one verdict: the model judged at the diagnosis's final noise (its discrepancy
+        # included, when the noise was known and the diagnosis estimated one)
+        model = objective.at_noise(model, gap.verdict.judgement.noise, measured)
         if gap.beam is not None:
             beam = gap.beam
     estimate = parameter_only(measured, beam, truth=truth, identifier=identifier)

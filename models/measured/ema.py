@@ -207,6 +207,19 @@ def _peaks(H, freq, band):
     return peaks
 
 
+def _shape_std(H, R, freq, fn, zeta):
+    """A mode's shape noise from the FRFs, relative to its largest entry: their misfit per
+    line near the mode (measured against rebuilt, within 3 half-power bandwidths) over
+    the largest rebuilt response there, averaged over the lines of the half-power band
+    (at least one).  The noise of the lines only: an error of the extraction's own (a
+    pole a little off) is the model discrepancy's to take."""
+    df = freq[1] - freq[0]
+    k = (abs(freq - fn) <= max(3 * 2 * zeta * fn, 3 * df)) & np.isfinite(R[0])
+    sigma = np.sqrt(np.mean(abs(H[:, k] - R[:, k]) ** 2))
+    lines = max(1, int(np.sum(abs(freq - fn) <= zeta * fn)))
+    return float(sigma / np.max(abs(R[:, k])) / np.sqrt(lines))
+
+
 def _correlation(H, R, freq, fn, zeta):
     """Correlation of measured and rebuilt FRFs within 3 half-power bandwidths of a mode."""
     half = max(3 * 2 * zeta * fn, 3 * (freq[1] - freq[0]))
@@ -329,9 +342,11 @@ def extract(frfs, band=None, n_modes=None, *, near=None, max_order=40, tol_freq=
     # each frequency's standard deviation (DESIGN.md's frequency_std): its spread across
     # model orders, at least the rounding of a value read off lines df apart (df / sqrt 12)
     floor = df / np.sqrt(12.0)
+    shape_std = np.array([_shape_std(frfs.H, R, freq, f, z) for f, z in
+                          zip(fn[order], zeta[order], strict=True)])
     modal = ModalData(fn[order], normalize_shapes(normal[:, order]), frfs.positions,
                       zeta[order], source=f"modes of {frfs.source}",
-                      frequency_std=np.maximum(spread, floor))
+                      frequency_std=np.maximum(spread, floor), shape_std=shape_std)
     return Extraction(modal, spread,
                       np.array([c["orders"] for c in chosen])[order], corr[order], diagram,
                       R, frfs, band, snapped, tuple(aside))

@@ -57,7 +57,8 @@ def test_modes_writes_modal_data_that_identify_reads(frf_file, tmp_path, capsys)
     assert main(["identify", "--measured", str(js), "--json"]) == 0
     got = json.loads(capsys.readouterr().out)
     assert got["model"] == "cantilever_tip_mass"
-    assert got["noise"]["sources"] == {"freq": "file", "shape": "prior"}
+    # both from the extraction: the spread over orders, the FRFs' misfit near each mode
+    assert got["noise"]["sources"] == {"freq": "file", "shape": "file"}
     assert main(["identify", "--measured", str(out), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["model"] == "cantilever_tip_mass"
 
