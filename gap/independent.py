@@ -48,25 +48,40 @@ from models.transfer import transfer_modal_data
 from .bench import tapered
 from .diagnose import diagnose
 
-__all__ = ["Case", "cases", "format_independent", "run_independent", "score"]
+__all__ = ["BenchCase", "Case", "cases", "format_independent", "run_independent", "score"]
 
 MATERIALS = {"aluminium": (69e9, 2700.0), "brass": (100e9, 8500.0),
              "titanium": (114e9, 4430.0), "steel": (205e9, 7850.0)}
 FAMILIES = ("crack", "notch", "block", "rotary mass", "pad", "bolted", "axial", "density",
             "pair", "taper", "control")
 LOCATED = {"local_stiffness_loss", "added_mass", "rotary_mass"}
+# answers accepted beside an effect: a continuum's (or a solid's) shears and its stiffness
+# is not beam theory's; a root on springs is either spring
+CONTINUUM_LOSS = ("local_stiffness_loss+shear_deformation",
+                  "local_stiffness_loss+stiffness_scale")
+CONTINUUM_MASS = ("added_mass+shear_deformation", "added_mass+stiffness_scale", "rotary_mass",
+                  "rotary_mass+shear_deformation", "rotary_mass+stiffness_scale")
+SOFT_ROOT = ("translational_flexibility", "support_flexibility+translational_flexibility")
 
 
 @dataclass(frozen=True)
-class Case:
+class BenchCase:
+    """What every bench case holds: its number, family and label, the answer expected
+    and where (m), the other answers a structural engineer would accept (a physical
+    equivalent), and the nominal beam the diagnosis is given."""
+
     index: int
     family: str
     label: str
-    differs: str  # how the truth differs in form from every candidate
     expected: str
     location: float | None  # m
-    also: tuple  # other answers a structural engineer would accept (a physical equivalent)
+    also: tuple
     nominal: Beam
+
+
+@dataclass(frozen=True)
+class Case(BenchCase):
+    differs: str  # how the truth differs in form from every candidate
     truth: Beam | None  # transfer-matrix truths; None for the continuum's
     continuum: dict | None  # notch= or block= of plane_stress_modal_data
     noise_freq: float
@@ -110,9 +125,7 @@ def cases(n=44, seed=0):
             location = x
             label = f"{mat} notch h/3 deep at {x / nom.length:.2f} L (2-D)"
             expected = "local_stiffness_loss"
-            # a continuum shears, and its stiffness is not beam theory's
-            also = ("local_stiffness_loss+shear_deformation",
-                    "local_stiffness_loss+stiffness_scale")
+            also = CONTINUUM_LOSS
             differs = "a notch in a 2-D continuum (stress concentration, shear)"
         elif family == "block":
             mat, nom = _beam(rng, "clamped", "free", slender=False)
@@ -122,8 +135,7 @@ def cases(n=44, seed=0):
             location = x
             label = f"{mat} block of {m / nom.mass:.2f} m at {x / nom.length:.2f} L (2-D)"
             expected = "added_mass"
-            also = ("added_mass+shear_deformation", "added_mass+stiffness_scale", "rotary_mass",
-                    "rotary_mass+shear_deformation", "rotary_mass+stiffness_scale")
+            also = CONTINUUM_MASS
             differs = "mass spread over a footprint of 5% of L in a 2-D continuum"
         elif family == "rotary mass":
             ends = [("clamped", "free"), ("pinned", "pinned")][i % 2]
@@ -143,8 +155,7 @@ def cases(n=44, seed=0):
             truth = nom.with_ends("free", "free").with_spring(0.0, translational=kt,
                                                               rotational=kr)
             label, expected = f"{mat} clamped root on a pad", "support_flexibility"
-            also = ("translational_flexibility",
-                    "support_flexibility+translational_flexibility")
+            also = SOFT_ROOT
             differs = "both springs at the root; the candidate has one"
         elif family == "bolted":
             mat, nom = _beam(rng, "pinned", "pinned")
@@ -194,7 +205,7 @@ def cases(n=44, seed=0):
             truth = nom
             label, expected = f"{mat} {nom.left}-{nom.right} control", "none"
             differs = "no effect"
-        out.append(Case(i, family, label, differs, expected, location, also, nom, truth,
+        out.append(Case(i, family, label, expected, location, also, nom, differs, truth,
                         continuum,
                         float(rng.uniform(0.003, 0.01)), float(rng.uniform(0.02, 0.05)),
                         bool(i % 2 == 0), int(rng.integers(5, 7)), int(rng.integers(9, 12)),

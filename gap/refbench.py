@@ -48,7 +48,7 @@ from models.transfer import transfer_modal_data
 from search.stats import residuals
 
 from .diagnose import diagnose
-from .independent import MATERIALS, score
+from .independent import CONTINUUM_LOSS, MATERIALS, SOFT_ROOT, BenchCase, score
 from .reference import calibrate, diagnose_calibrated, shifted
 
 __all__ = ["RefCase", "cases", "format_reference", "run_reference", "update"]
@@ -58,14 +58,7 @@ UPDATING_ELEMENTS = 20
 
 
 @dataclass(frozen=True)
-class RefCase:
-    index: int
-    family: str
-    label: str
-    expected: str
-    location: float | None  # m
-    also: tuple
-    nominal: Beam  # the handbook beam
+class RefCase(BenchCase):
     reference: Beam  # the as-built beam (transfer matrices), or the continuum's base
     changed: Beam | None  # the measured state (transfer matrices); None: the continuum's
     notch: tuple | None  # the continuum's notch of the measured state
@@ -131,8 +124,7 @@ def cases(n=42, seed=0):
             changed, notch, location = None, (x, 2 * L / 120 * 1.01, h / 3), x
             label, expected = f"{mat} notch h/3 deep at {x / L:.2f} L (2-D)", \
                 "local_stiffness_loss"
-            also = ("local_stiffness_loss+shear_deformation",
-                    "local_stiffness_loss+stiffness_scale")
+            also = CONTINUUM_LOSS
         elif family == "mass":
             x = float(rng.uniform(0.2, 0.95)) * L
             m = float(rng.uniform(0.05, 0.3)) * nominal.mass
@@ -148,8 +140,7 @@ def cases(n=42, seed=0):
                         rotational=a.rotational * factor) for a in ref.attachments))
             label, expected = f"{mat} clamp loosened, springs x{factor:.2f}", \
                 "support_flexibility"
-            also = ("translational_flexibility",
-                    "support_flexibility+translational_flexibility")
+            also = SOFT_ROOT
         elif family == "axial":
             pcr = math.pi**2 * built.EI / L**2
             p = float(rng.choice([-1, 1]) * rng.uniform(0.2, 0.6)) * pcr

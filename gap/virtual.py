@@ -56,7 +56,7 @@ from models.modal import mac
 from models.solid import SolidModes, solid_modes
 
 from .diagnose import diagnose
-from .independent import score
+from .independent import CONTINUUM_LOSS, CONTINUUM_MASS, SOFT_ROOT, BenchCase, score
 
 __all__ = ["VirtualCase", "cases", "format_virtual", "run_virtual", "truth_modes",
            "validate"]
@@ -71,20 +71,14 @@ CACHE_VERSION = 1  # bump when solid_modes changes what it returns
 
 
 # a compliant root: a soft clamp is a stiffness lost at the root (located there)
-ROOT = ("translational_flexibility", "support_flexibility+stiffness_scale",
-        "support_flexibility+translational_flexibility", "local_stiffness_loss",
+ROOT = (*SOFT_ROOT, "support_flexibility+stiffness_scale", "local_stiffness_loss",
         "local_stiffness_loss+stiffness_scale")
 
 
 @dataclass(frozen=True)
-class VirtualCase:
-    index: int
-    family: str
-    label: str
-    expected: str
-    location: float | None  # m
-    also: tuple
-    nominal: Beam  # the handbook beam with the accelerometers as point masses
+class VirtualCase(BenchCase):
+    """A case of the suite: its ``nominal`` holds the accelerometers as point masses."""
+
     truth: Beam  # the solid's material and section (no attachments)
     features: dict  # solid_modes keywords: slot, pad, blocks, taper, clamp_fraction
     sensors: np.ndarray  # (9, 2): x, y on the top surface (m)
@@ -146,8 +140,7 @@ def cases(n=14, seed=0):
             location = at
             label, expected = f"{name} slot {depth / h:.2f} h deep at {at / L:.2f} L", \
                 "local_stiffness_loss"
-            also = ("local_stiffness_loss+stiffness_scale",
-                    "local_stiffness_loss+shear_deformation")
+            also = CONTINUUM_LOSS
         elif family == "block":
             at = float(rng.uniform(0.3, 0.9)) * L
             m = float(rng.uniform(0.05, 0.2)) * nominal.mass
@@ -155,8 +148,7 @@ def cases(n=14, seed=0):
             location = at
             label, expected = f"{name} glued block {m / nominal.mass:.2f} m at {at / L:.2f} L", \
                 "added_mass"
-            also = ("rotary_mass", "added_mass+stiffness_scale", "rotary_mass+stiffness_scale",
-                    "added_mass+shear_deformation")
+            also = CONTINUUM_MASS
         elif family == "taper":
             ratio = float(rng.uniform(0.6, 0.8))
             features["taper"] = ratio
