@@ -265,7 +265,8 @@ def score(d, case, hidden):
     ``location`` and ``nominal``): the answer -- or, when the answer is an effect, one the
     data cannot tell from it -- is the expected effect or its physical equivalent, a
     located one within 0.1 L; ``none`` is right too when the noise ``hidden`` the
-    effect.  Returns the row's answer columns."""
+    effect; a located effect (alone or in a pair) must lie within 0.1 L of the case's
+    location.  Returns the row's answer columns."""
     named = [d.effect]
     if d.effect not in ("none", "unexplained"):
         named += ["+".join(p.split("@")[0] for p in e.split("+")) for e in d.equivalent]
@@ -274,7 +275,8 @@ def score(d, case, hidden):
         accepted.add(_names("none"))
     right = any(_names(n) in accepted for n in named)
     loc_err = None
-    if right and case.location is not None and d.effect in LOCATED and d.location is not None:
+    if right and case.location is not None and d.location is not None and \
+            LOCATED & set(d.effect.split("+")):
         # a mirrored position the diagnosis says the data cannot tell from it counts
         loc_err = min(abs(x - case.location) for x in [d.location,
                                                        *d.location_alternatives]) \

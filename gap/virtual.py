@@ -23,7 +23,7 @@ sensors (their data-sheet masses) and the handbook's E and density, while the tr
 and density are drawn off those by up to 1.5% and 0.5% (so ``stiffness_scale`` is right
 beside ``none`` for a control, and beside each effect).  Nine sensors on the top surface,
 two of them 3-8 mm off the centreline (the set-aside sees torsion there); a hammer off the
-centreline near the free end (it excites torsion).
+centreline at 0.98 L (it excites torsion; no mode has a node there).
 
 Two inputs per case, both written through pyuff as UFF 58 and read back as a user would:
 
@@ -72,7 +72,7 @@ CACHE_VERSION = 1  # bump when solid_modes changes what it returns
 
 # a compliant root: a soft clamp is a stiffness lost at the root (located there)
 ROOT = (*SOFT_ROOT, "support_flexibility+stiffness_scale", "local_stiffness_loss",
-        "local_stiffness_loss+stiffness_scale")
+        "local_stiffness_loss+stiffness_scale", "support_flexibility+local_stiffness_loss")
 
 
 @dataclass(frozen=True)
@@ -162,7 +162,9 @@ def cases(n=14, seed=0):
                 "added_mass"
             also = ("rotary_mass", "added_mass+stiffness_scale", "rotary_mass+stiffness_scale")
         features["blocks"] = tuple(blocks)
-        hammer = (float(0.93 * L), float(0.4 * b / 2))
+        # the hammer near the free end, which no mode has a node at (0.93 L is the
+        # cantilever's fifth mode's last node: hit there, its shape is noise)
+        hammer = (float(0.98 * L), float(0.4 * b / 2))
         out.append(VirtualCase(i, family, label, expected, location, also, nominal, truth,
                                features, np.column_stack([x, y]), hammer,
                                int(rng.integers(2**31))))

@@ -177,7 +177,7 @@ def discrepancy_of(beam, frequencies_hz):
 
 def estimate_discrepancy(fits, noise, measured, alpha, grid=41):
     """``noise`` with its discrepancy estimated from the best-fitting of ``fits`` (the
-    smallest frequency chi-square per degree of freedom at the floor) when none of them
+    smallest chi-square per degree of freedom at the floor, frequencies and shapes) when none of them
     passes at the floor (at significance ``alpha``): the posterior medians of ``a`` and
     ``c`` on a log grid over their priors, the frequencies' likelihood normal with the
     known noise and the discrepancy added in quadrature.  Unchanged when a candidate
@@ -195,9 +195,11 @@ def estimate_discrepancy(fits, noise, measured, alpha, grid=41):
     floor = replace(noise, discrepancy=replace(d, a=d.prior_a[0], c=0.0, model=None))
     sf, _ = floor.sigmas(measured)
     noise_only = np.sqrt(np.maximum(sf**2 - d.prior_a[0] ** 2, 0.0))
-    best = min((f for f in fits if f.e_f.size - f.k > 0),
-               key=lambda f: float(np.sum((f.e_f / sf) ** 2)) / (f.e_f.size - f.k),
-               default=None)
+    # the best fit over all its data at the floor: a fit that misses the shapes cannot
+    # set the discrepancy (its frequencies alone would let the discrepancy absorb an
+    # effect the shapes show)
+    best = min((f for f in fits if f.e_f.size - f.k > 0 and f.dof > 0),
+               key=lambda f: f.chi2(floor, measured) / f.dof, default=None)
     if best is None:
         return noise
     e2 = best.e_f[:n] ** 2

@@ -43,7 +43,8 @@ def test_the_solid_differs_from_beam_theory_by_more_than_its_noise():
     ({}, "none", None),
     ({"slot": (0.3 * L, 2 * L / 48 * 1.01, 0.0025), "nz": 4}, "local_stiffness_loss",
      0.3 * L),
-    ({"pad": (L / 48 * 1.01, 0.05)}, "support_flexibility", 0.0),
+    # a pad under the clamp is a root spring, or the stiffness it loses at the root
+    ({"pad": (L / 48 * 1.01, 0.05)}, "support_flexibility|local_stiffness_loss", 0.0),
     ({"block": (0.7 * L, 0.04 * L, 0.1 * NOMINAL.mass)}, "added_mass", 0.7 * L),
 ], ids=["control", "slot", "pad", "block"])
 def test_solid_truths_are_named_by_their_effects(feature, expected, where):
@@ -53,8 +54,11 @@ def test_solid_truths_are_named_by_their_effects(feature, expected, where):
     named = {p.split("@")[0] for e in [d.verdict.chosen, *d.equivalent] for p in e.split("+")}
     if expected == "added_mass":
         named |= {"added_mass"} if "rotary_mass" in named else set()
-    assert d.effect == "none" if expected == "none" else expected in named
-    if where is not None:
-        assert abs(d.location - where) < 0.05 * L
+    assert d.effect == "none" if expected == "none" else set(expected.split("|")) & named
+    if where is not None:  # located; a root spring has its end, not a position
+        if d.location is None:
+            assert d.effect == "support_flexibility" and d.parameters["end"] == "left"
+        else:
+            assert abs(d.location - where) < 0.05 * L
     disc = d.noise.get("discrepancy")
     assert disc is not None and disc["a"] <= 1e-2  # reported beside the noise
