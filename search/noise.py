@@ -177,8 +177,8 @@ def discrepancy_of(beam, frequencies_hz):
 
 def estimate_discrepancy(fits, noise, measured, alpha, grid=41):
     """``noise`` with its discrepancy estimated from the best-fitting of ``fits`` (the
-    smallest chi-square per degree of freedom at the floor, frequencies and shapes) when none of them
-    passes at the floor (at significance ``alpha``): the posterior medians of ``a`` and
+    smallest chi-square per degree of freedom at the floor, frequencies and shapes) when
+    none of them passes at the floor (at significance ``alpha``): the posterior medians of ``a`` and
     ``c`` on a log grid over their priors, the frequencies' likelihood normal with the
     known noise and the discrepancy added in quadrature.  Unchanged when a candidate
     passes at the floor (the data then need no discrepancy, and every p-value stays a
