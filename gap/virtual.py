@@ -15,7 +15,11 @@ features modelled as they are made:
   the height deep, at 0.2-0.7 L -> local_stiffness_loss;
 - a glued block of 5-20% of the beam's mass over 4% of L at 0.3-0.9 L -> added_mass;
 - a linear taper of the height to 60-80% at the tip (outside the library) -> unexplained;
-- a free-free beam with a block of 5-15% of its mass at one end -> added_mass there.
+- a free-free beam with a block of 5-15% of its mass at one end -> added_mass there;
+- the paper's beam (its aluminium strip and sensors, miniature accelerometers), plain
+  and with a 50-150 g block over its last 2% -> none and added_mass; these two are also
+  identified (records -> modes -> ``identify`` on the paper's space: ``cantilever`` and
+  ``cantilever_tip_mass``), on a band of 0-200 Hz (ambient at 512 Hz).
 
 Every case carries its accelerometers as glued blocks of unequal mass (1.5-4 g, 10 mm
 long) on the top surface; the nominal a user would write holds them as point masses at the
@@ -54,6 +58,7 @@ import numpy as np
 from models.beam import Beam
 from models.modal import mac
 from models.solid import SolidModes, solid_modes
+from models.space import PAPER_BEAM, SENSOR_FRACTIONS
 
 from .diagnose import diagnose
 from .independent import CONTINUUM_LOSS, CONTINUUM_MASS, SOFT_ROOT, BenchCase, score
@@ -61,13 +66,15 @@ from .independent import CONTINUUM_LOSS, CONTINUUM_MASS, SOFT_ROOT, BenchCase, s
 __all__ = ["VirtualCase", "cases", "format_virtual", "run_virtual", "truth_modes",
            "validate"]
 
-FAMILIES = ("control", "pad", "partial clamp", "slot", "block", "taper", "free-free")
+FAMILIES = ("control", "pad", "partial clamp", "slot", "block", "taper", "free-free",
+            "paper", "paper tip mass")
 MATERIALS = {"aluminium": (69e9, 2700.0, 0.33), "steel": (205e9, 7850.0, 0.29)}
 BAND = (0.0, 1000.0)  # Hz
 LINES = 0.125  # Hz between FRF lines
 FS, DURATION = 2560.0, 120.0  # ambient sampling (Hz) and length (s)
+PAPER_BAND, PAPER_FS = (0.0, 200.0), 512.0  # the paper's beam: its first five modes
 NX_PER_M = 60  # elements along the solid per metre of length
-CACHE_VERSION = 1  # bump when solid_modes changes what it returns
+CACHE_VERSION = 2  # bump when solid_modes changes what it returns (2: exact block masses)
 
 
 # a compliant root: a soft clamp is a stiffness lost at the root (located there)
@@ -81,12 +88,14 @@ class VirtualCase(BenchCase):
 
     truth: Beam  # the solid's material and section (no attachments)
     features: dict  # solid_modes keywords: slot, pad, blocks, taper, clamp_fraction
-    sensors: np.ndarray  # (9, 2): x, y on the top surface (m)
+    sensors: np.ndarray  # (n, 2): x, y on the top surface (m)
     hammer: tuple  # (x, y) of the force
     seed: int
+    band: tuple = BAND  # Hz: the FRFs' axis and the ambient extraction's band
+    identify: str | None = None  # the paper's structures: the model identify must name
 
 
-def cases(n=14, seed=0):
+def cases(n=18, seed=0):
     """``n`` seeded cases, the families in turn (see the module text)."""
     rng = np.random.default_rng(seed)
     out = []
@@ -99,6 +108,10 @@ def cases(n=14, seed=0):
         h = L / float(rng.uniform(80, 110))
         ends = ("free", "free") if family == "free-free" else ("clamped", "free")
         nominal = Beam(L, b, h, E, rho, nu, *ends)
+        paper = family.startswith("paper")
+        if paper:  # the paper's aluminium strip, its sensors (not the clamp's)
+            name, nominal = "the paper's beam", Beam(**PAPER_BEAM)
+            L, b, h = nominal.length, nominal.width, nominal.height
         truth = replace(nominal, youngs_modulus=E * (1 + float(rng.uniform(-0.015, 0.015))),
                         density=rho * (1 + float(rng.uniform(-0.005, 0.005))))
         u = np.linspace(0.1, 0.99, 9)  # the tip sensor's block on the beam
@@ -107,11 +120,16 @@ def cases(n=14, seed=0):
             u = np.linspace(0.0, 1.0, 9)
             u[1:-1] += rng.uniform(-0.02, 0.02, 7)
             u[0], u[-1] = 0.01, 0.99  # on the surface, inside the end block's footprint
+        if paper:
+            u = np.asarray(SENSOR_FRACTIONS[1:])
+            u[-1] = 0.99
         x = u * L
-        y = np.zeros(9)
-        off = rng.choice(np.arange(1, 8), 2, replace=False)
-        y[off] = rng.choice([-1, 1], 2) * rng.uniform(0.003, 0.008, 2)
-        masses = rng.uniform(0.0015, 0.004, 9)
+        y = np.zeros(x.size)
+        off = rng.choice(np.arange(1, x.size - 1), 2, replace=False)
+        y[off] = rng.choice([-1, 1], 2) * rng.uniform(0.003, min(0.008, 0.35 * b), 2)
+        # miniature accelerometers (0.2-0.5 g) on the paper's 0.29 kg strip
+        masses = rng.uniform(0.0002, 0.0005, x.size) if paper else \
+            rng.uniform(0.0015, 0.004, x.size)
         blocks = [(float(xi), 0.01, float(mi)) for xi, mi in zip(x, masses, strict=True)]
         for xi, mi in zip(x, masses, strict=True):
             nominal = nominal.with_mass(float(xi), float(mi))
@@ -161,13 +179,24 @@ def cases(n=14, seed=0):
             label, expected = f"{name} free-free, a block {m / nominal.mass:.2f} m at one end", \
                 "added_mass"
             also = ("rotary_mass", "added_mass+stiffness_scale", "rotary_mass+stiffness_scale")
+        elif family == "paper":
+            label, expected = "the paper's beam, control", "none"
+        elif family == "paper tip mass":
+            m = float(rng.uniform(0.05, 0.15))  # kg, a block over the last 2% of L
+            blocks.append((L - 0.01 * L, 0.02 * L, m))
+            location = L
+            label, expected = f"the paper's beam with a {1e3 * m:.0f} g tip block", \
+                "added_mass"
+            also = CONTINUUM_MASS
         features["blocks"] = tuple(blocks)
         # the hammer near the free end, which no mode has a node at (0.93 L is the
         # cantilever's fifth mode's last node: hit there, its shape is noise)
         hammer = (float(0.98 * L), float(0.4 * b / 2))
         out.append(VirtualCase(i, family, label, expected, location, also, nominal, truth,
                                features, np.column_stack([x, y]), hammer,
-                               int(rng.integers(2**31))))
+                               int(rng.integers(2**31)), PAPER_BAND if paper else BAND,
+                               {"paper": "cantilever",
+                                "paper tip mass": "cantilever_tip_mass"}.get(family)))
     return out
 
 
@@ -186,7 +215,7 @@ def truth_modes(case, *, cache=True):
                                                    t.youngs_modulus, t.density,
                                                    t.poisson_ratio, t.left, t.right],
                       "features": repr(sorted(case.features.items())),
-                      "points": points.round(12).tolist(), "band": BAND[1]})
+                      "points": points.round(12).tolist(), "band": case.band[1]})
     path = _cache_dir() / (hashlib.sha256(key.encode()).hexdigest()[:24] + ".npz")
     if cache and path.is_file():
         z = np.load(path)
@@ -194,10 +223,10 @@ def truth_modes(case, *, cache=True):
     n = 24
     while True:
         modes = solid_modes(t, n, points, **case.features)
-        if modes.frequencies_hz[-1] > 1.6 * BAND[1] or n >= 96:
+        if modes.frequencies_hz[-1] > 1.6 * case.band[1] or n >= 96:
             break
         n *= 2
-    keep = modes.frequencies_hz <= 1.6 * BAND[1]
+    keep = modes.frequencies_hz <= 1.6 * case.band[1]
     modes = SolidModes(modes.frequencies_hz[keep],
                        tuple(k for k, c in zip(modes.kinds, keep, strict=True) if c),
                        modes.uz[:, keep], points)
@@ -220,18 +249,19 @@ def records(case, modes, folder, kind):
     x = case.sensors[:, 0]
     if kind == "frf":
         zeta = rng.uniform(0.003, 0.01, modes.frequencies_hz.size)
-        lines = np.arange(BAND[0], BAND[1] + LINES / 2, LINES)
+        lines = np.arange(case.band[0], case.band[1] + LINES / 2, LINES)
         frfs = frf_of_modes(modes.frequencies_hz, modes.uz[:-1], modes.uz[-1], zeta, lines, x,
                             noise=0.01, rng=rng, source=f"virtual test {case.index}")
         path = Path(folder) / f"case{case.index}-frf.uff"
         write_frf(frfs, path)
         return read_frf(path)
+    fs = PAPER_FS if case.band == PAPER_BAND else FS
     seen = [j for j in range(modes.frequencies_hz.size)
-            if modes.frequencies_hz[j] < 0.95 * FS / 2
+            if modes.frequencies_hz[j] < 0.95 * fs / 2
             and np.max(abs(modes.uz[:-1, j])) > 1e-3 * np.max(abs(modes.uz[:-1]))]
     md = ModalData(modes.frequencies_hz[seen], modes.uz[:-1, seen], x,
                    source=f"virtual ambient test {case.index}")
-    rec = ambient_records(md, FS, DURATION, damping=rng.uniform(0.003, 0.01, len(seen)),
+    rec = ambient_records(md, fs, DURATION, damping=rng.uniform(0.003, 0.01, len(seen)),
                           noise=0.05, seed=int(rng.integers(2**31)))
     path = Path(folder) / f"case{case.index}-ambient.uff"
     write_records(rec, path)
@@ -247,7 +277,7 @@ def modes_of(case, data, kind):
         return extract(data).modal
     from models.measured.ambient import modes_from_records
 
-    return modes_from_records(data, band=BAND)
+    return modes_from_records(data, band=case.band)
 
 
 def chain_scores(case, modes, measured, d):
@@ -257,7 +287,7 @@ def chain_scores(case, modes, measured, d):
     nearer it than any bending one, or closer to its shape); ``d`` the diagnosis whose
     set-aside modes are not kept (None: all are)."""
     f_true = modes.frequencies_hz
-    bending = [j for j in modes.of_kind("bending") if f_true[j] <= BAND[1] * 0.98]
+    bending = [j for j in modes.of_kind("bending") if f_true[j] <= case.band[1] * 0.98]
     kept = measured if d is None else _kept(measured, d)
     found, sigmas = 0, []
     for j in bending:
@@ -292,7 +322,7 @@ def _kept(measured, d):
     return measured.select(keep)
 
 
-def run_case(case, kind, folder, executor=None):
+def run_case(case, kind, folder, executor=None, identify=None):
     modes = truth_modes(case)
     data = records(case, modes, folder, kind)
     measured = modes_of(case, data, kind)
@@ -300,6 +330,15 @@ def run_case(case, kind, folder, executor=None):
     row = {"case": case.index, "family": case.family, "label": case.label, "input": kind,
            "expected": case.expected, "stated": True, "n_measured": measured.n_modes,
            "set_aside": d.set_aside, **chain_scores(case, modes, measured, d)}
+    if case.identify is not None and identify is not None:
+        # the paper's structures: records -> modes -> identify (the application's
+        # pipeline, handed in: gap sits below it)
+        ident = identify(_kept(measured, d), "beam", executor=executor)
+        row["identified"] = {"model": ident.model, "expected": case.identify,
+                             "right": _identified(case, ident),
+                             "added_mass": ident.added_mass,
+                             "probability": ident.probabilities.get(ident.model),
+                             "exact": ident.exact}
     return row | score(d, case, False)
 
 
@@ -318,7 +357,7 @@ def validate(case):
     coarse, fine, section = (solid_modes(t, 24, points, **k) for k in (
         {"nx": nx}, {"nx": 2 * nx}, {"nx": nx, "ny": 4, "nz": 4}))
     fc, ff, fs = (m.frequencies_hz[m.of_kind("bending")] for m in (coarse, fine, section))
-    n = int(np.sum(fc <= BAND[1]))
+    n = int(np.sum(fc <= case.band[1]))
     eb = transfer_modal_data(t, n, x).frequencies_hz
     timo = ModelCache().modal_data(t, 200, n, x, theory="timoshenko").frequencies_hz
     return {"beam": case.label.split(" control")[0], "modes": n, "nx": nx,
@@ -326,14 +365,31 @@ def validate(case):
             "mesh": (fc[:n] / ff[:n] - 1).tolist(), "section": (fc[:n] / fs[:n] - 1).tolist()}
 
 
-def run_virtual(n=14, seed=0, *, inputs=("frf", "ambient"), executor=None, progress=None):
+def _identified(case, ident):
+    """Whether ``identify`` named the paper's structure right: its model, and a tip mass
+    within 10% (or 3 standard errors) of what sits at the tip -- the block and the tip
+    accelerometer; the control's tip accelerometer alone (0.2-0.5 g) is a tip mass too."""
+    tip = [m for x, _, m in case.features["blocks"] if x > 0.98 * case.nominal.length]
+    at_tip = float(sum(tip))
+    got = ident.added_mass
+    if ident.model == "cantilever":
+        return case.identify == "cantilever"
+    if ident.model != "cantilever_tip_mass" or got is None:
+        return False
+    return abs(got["mass"] - at_tip) <= max(0.1 * at_tip, 3 * (got.get("mass_std") or 0.0))
+
+
+def run_virtual(n=18, seed=0, *, inputs=("frf", "ambient"), executor=None, progress=None,
+                identify=None):
+    """The suite's ``n`` cases on each input; ``identify`` (``tvsid.pipeline.identify``)
+    identifies the paper's structures' modes too."""
     from .independent import summarize
 
     rows = []
     with tempfile.TemporaryDirectory() as folder:
         for case in cases(n, seed):
             for kind in inputs:
-                rows.append(run_case(case, kind, folder, executor))
+                rows.append(run_case(case, kind, folder, executor, identify))
                 if progress is not None:
                     progress(rows[-1])
     out = {"suite": "virtual", "inputs": list(inputs),
@@ -347,6 +403,9 @@ def run_virtual(n=14, seed=0, *, inputs=("frf", "ambient"), executor=None, progr
               "within_3_sigma": float(np.mean([v <= 3 for v in sig])) if sig else None,
               "median_sigma": float(np.median(sig)) if sig else None,
               "passed_wrongly": sum(r["passed_wrongly"] for r in rs)}
+        ids = [r["identified"] for r in rs if "identified" in r]
+        s["identified"] = {"cases": len(ids), "right": sum(i["right"] for i in ids),
+                           "models": [f"{i['model']} (expected {i['expected']})" for i in ids]}
         out[kind] = s
     out["rows"] = rows
     return out
@@ -377,5 +436,10 @@ def format_virtual(result):
                 f"deviations: " + ("-" if s["within_3_sigma"] is None else
                                    f"{100 * s['within_3_sigma']:.0f}% (median "
                                    f"{s['median_sigma']:.2f})")
-                + f"; other modes passed on as bending: {s['passed_wrongly']}", ""]
+                + f"; other modes passed on as bending: {s['passed_wrongly']}"]
+        ident = s["identified"]
+        if ident["cases"]:
+            out.append(f"the paper's structures identified: {ident['right']} of "
+                       f"{ident['cases']} right ({'; '.join(ident['models'])})")
+        out.append("")
     return "\n".join(out)

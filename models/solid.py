@@ -21,8 +21,8 @@ Features are built as they are made (a truth differs in form from every beam can
 - ``pad`` ``(length m, factor)``: the clamped root held through a soft layer, the first
   elements over that length with E times ``factor``;
 - ``block`` ``(x m, width m, mass kg)`` or ``blocks`` (a list of them): a block glued on
-  the top over that width, its mass spread over the top layer there (accelerometers are
-  small blocks);
+  the top over that width, its mass spread over the top layer there, exactly its mass as
+  the quadrature integrates it (accelerometers are small blocks);
 - ``taper``: the height at x = L over the height at x = 0 (linear between).
 """
 
@@ -68,7 +68,7 @@ def _kind(u, uz_edges):
 def solid_modes(beam, n_modes, sensors, *, nx=24, ny=2, nz=2, slot=None, pad=None,
                 block=None, blocks=(), taper=None, clamp_fraction=1.0):
     """The ``n_modes`` lowest elastic modes of ``beam`` as a solid (see the module text)."""
-    from skfem import Basis, BilinearForm, ElementHex2, ElementVector, MeshHex, asm
+    from skfem import Basis, BilinearForm, ElementHex2, ElementVector, Functional, MeshHex, asm
     from skfem.helpers import ddot, dot, sym_grad, trace
 
     check_plain(beam, "solid")
@@ -112,13 +112,25 @@ def solid_modes(beam, n_modes, sensors, *, nx=24, ny=2, nz=2, slot=None, pad=Non
         eu, ev = sym_grad(u), sym_grad(v)
         return s * (2 * mu * ddot(eu, ev) + lam * trace(eu) * trace(ev))
 
+    def under(x, bx, bw):  # the top layer under a block
+        layer = 2 * top(bx) / nz
+        return (abs(x[0] - bx) < bw / 2) & (x[2] > top(x[0]) - layer)
+
+    # each block's density from the volume the quadrature sees under it, so that its
+    # mass is exact even when it is narrower than an element (an accelerometer's 10 mm
+    # on 17 mm elements: the nominal volume gave 0.5-1.5 times the mass)
+    seen = [float(asm(Functional(lambda w, bx=bx, bw=bw: under(w.x, bx, bw) * 1.0),
+                      basis.with_element(ElementHex2()))) for bx, bw, _ in glued]
+    for (bx, bw, bm), v in zip(glued, seen, strict=True):
+        if v <= 0:
+            raise ValueError(f"the block {(bx, bw, bm)!r} covers no quadrature point of a "
+                             f"{nx} x {ny} x {nz} mesh: widen it or refine the mesh")
+
     @BilinearForm
     def mass(u, v, w):
         rho = beam.density
-        for bx, bw, bm in glued:  # spread over the top layer under the block
-            layer = 2 * top(bx) / nz
-            rho = rho + bm / (bw * layer * b) * ((abs(w.x[0] - bx) < bw / 2)
-                                                 & (w.x[2] > top(w.x[0]) - layer))
+        for (bx, bw, bm), vol in zip(glued, seen, strict=True):
+            rho = rho + bm / vol * under(w.x, bx, bw)
         return rho * dot(u, v)
 
     K, M = asm(stiffness, basis), asm(mass, basis)

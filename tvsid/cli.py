@@ -234,10 +234,15 @@ def _gap_bench(args):
                          f"(--suite reference)")
     if args.suite in ("independent", "reference", "virtual"):
         if args.suite == "virtual":
-            from gap.virtual import format_virtual as text
-            from gap.virtual import run_virtual as run
+            from functools import partial
 
-            n = (args.cases or 14) * 2  # two inputs per case: the bar counts chains
+            from gap.virtual import format_virtual as text
+            from gap.virtual import run_virtual
+
+            from .pipeline import identify
+
+            run = partial(run_virtual, identify=identify)
+            n = (args.cases or 18) * 2  # two inputs per case: the bar counts chains
         elif args.suite == "independent":
             from gap.independent import format_independent as text
             from gap.independent import run_independent as run
@@ -648,7 +653,7 @@ def _gap_bench_args(parser):
                              "stiffness factors, Tikhonov, GCV) side by side")
     parser.add_argument("--cases", type=_count, default=None,
                         help="how many cases (independent: default 44; reference: 42; "
-                             "virtual: 14; library: a seeded subset, default all)")
+                             "virtual: 18; library: a seeded subset, default all)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the noise and the subset")
 
 
