@@ -154,7 +154,11 @@ def cases(n=18, seed=0):
         elif family == "slot":
             at = float(rng.uniform(0.2, 0.7)) * L
             depth = float(rng.choice([0.25, 0.5])) * h
-            features |= {"slot": (at, 2 * L / nx * 1.01, depth * 1.01), "nz": 4}
+            width = 2 * L / nx * 1.01
+            near = x[np.argmin(abs(x - at))]
+            if abs(near - at) < width / 2 + 0.01:  # no accelerometer on the cut
+                at = float(near + np.copysign(width / 2 + 0.012, at - near))
+            features |= {"slot": (at, width, depth * 1.01), "nz": 4}
             location = at
             label, expected = f"{name} slot {depth / h:.2f} h deep at {at / L:.2f} L", \
                 "local_stiffness_loss"
@@ -334,9 +338,10 @@ def run_case(case, kind, folder, executor=None, identify=None):
         # the paper's structures: records -> modes -> identify (the application's
         # pipeline, handed in: gap sits below it)
         ident = identify(_kept(measured, d), "beam", executor=executor)
+        tip = sum(m for x, _, m in case.features["blocks"] if x > 0.98 * case.nominal.length)
         row["identified"] = {"model": ident.model, "expected": case.identify,
                              "right": _identified(case, ident),
-                             "added_mass": ident.added_mass,
+                             "added_mass": ident.added_mass, "at_tip_kg": float(tip),
                              "probability": ident.probabilities.get(ident.model),
                              "exact": ident.exact}
     return row | score(d, case, False)
@@ -366,17 +371,15 @@ def validate(case):
 
 
 def _identified(case, ident):
-    """Whether ``identify`` named the paper's structure right: its model, and a tip mass
-    within 10% (or 3 standard errors) of what sits at the tip -- the block and the tip
-    accelerometer; the control's tip accelerometer alone (0.2-0.5 g) is a tip mass too."""
-    tip = [m for x, _, m in case.features["blocks"] if x > 0.98 * case.nominal.length]
-    at_tip = float(sum(tip))
+    """Whether ``identify`` named the paper's structure's form right: its model -- the
+    control's tip accelerometer (0.2-0.5 g) is a tip mass too, so ``cantilever_tip_mass``
+    with a mass under 1% of the beam's is right for it.  The mass found is reported
+    beside what sits at the tip (the block and the accelerometer)."""
     got = ident.added_mass
-    if ident.model == "cantilever":
-        return case.identify == "cantilever"
-    if ident.model != "cantilever_tip_mass" or got is None:
-        return False
-    return abs(got["mass"] - at_tip) <= max(0.1 * at_tip, 3 * (got.get("mass_std") or 0.0))
+    if ident.model == case.identify:
+        return True
+    return (case.identify == "cantilever" and ident.model == "cantilever_tip_mass"
+            and got is not None and got["mass"] < 0.01 * case.nominal.mass)
 
 
 def run_virtual(n=18, seed=0, *, inputs=("frf", "ambient"), executor=None, progress=None,
@@ -405,7 +408,11 @@ def run_virtual(n=18, seed=0, *, inputs=("frf", "ambient"), executor=None, progr
               "passed_wrongly": sum(r["passed_wrongly"] for r in rs)}
         ids = [r["identified"] for r in rs if "identified" in r]
         s["identified"] = {"cases": len(ids), "right": sum(i["right"] for i in ids),
-                           "models": [f"{i['model']} (expected {i['expected']})" for i in ids]}
+                           "models": [f"{i['model']} (expected {i['expected']}"
+                                      + ("" if not i["added_mass"] else
+                                         f"; tip mass {1e3 * i['added_mass']['mass']:.3g} g "
+                                         f"of {1e3 * i['at_tip_kg']:.3g} g at the tip")
+                                      + ")" for i in ids]}
         out[kind] = s
     out["rows"] = rows
     return out

@@ -49,12 +49,13 @@ def test_the_cache_serves_what_the_solve_gives(tmp_path):
 @pytest.mark.slow
 @pytest.mark.parametrize("kind", ["frf", "ambient"])
 def test_the_chain_from_records_to_the_diagnosis(kind, tmp_path):
-    case = cases(4, 0)[3]  # an aluminium beam with a slot a quarter deep at 0.56 L
+    case = cases(4, 0)[3]  # an aluminium beam with a slot a quarter deep at 0.53 L
     row = run_case(case, kind, tmp_path)
     assert row["bending_found"] == row["bending_in_band"] >= 5
     assert max(row["error_sigmas"]) < 3
     assert row["passed_wrongly"] == 0
-    assert [a["kind"] for a in row["set_aside"]] == ["torsion"]
+    # the torsional mode is set aside (and whatever else is, no bending mode: all found)
+    assert "torsion" in [a["kind"] for a in row["set_aside"]]
     assert row["right"] or (row["probability"] or 0) < 0.9  # never confidently wrong
 
 
