@@ -242,7 +242,7 @@ def truth_modes(case, *, cache=True):
     return modes
 
 
-def records(case, modes, folder, kind):
+def records(case, modes, folder, kind, duration=DURATION):
     """The case's measurement as a user gets it: UFF 58 written through pyuff in
     ``folder`` (``kind`` 'frf' or 'ambient'), returned as read back (FRFs or Records)."""
     from models.measured.ambient import ambient_records, read_records, write_records
@@ -265,7 +265,7 @@ def records(case, modes, folder, kind):
             and np.max(abs(modes.uz[:-1, j])) > 1e-3 * np.max(abs(modes.uz[:-1]))]
     md = ModalData(modes.frequencies_hz[seen], modes.uz[:-1, seen], x,
                    source=f"virtual ambient test {case.index}")
-    rec = ambient_records(md, fs, DURATION, damping=rng.uniform(0.003, 0.01, len(seen)),
+    rec = ambient_records(md, fs, duration, damping=rng.uniform(0.003, 0.01, len(seen)),
                           noise=0.05, seed=int(rng.integers(2**31)))
     path = Path(folder) / f"case{case.index}-ambient.uff"
     write_records(rec, path)
@@ -326,9 +326,9 @@ def _kept(measured, d):
     return measured.select(keep)
 
 
-def run_case(case, kind, folder, executor=None, identify=None):
+def run_case(case, kind, folder, executor=None, identify=None, duration=DURATION):
     modes = truth_modes(case)
-    data = records(case, modes, folder, kind)
+    data = records(case, modes, folder, kind, duration)
     measured = modes_of(case, data, kind)
     d = diagnose(case.nominal, measured, executor=executor, offsets=case.sensors[:, 1])
     row = {"case": case.index, "family": case.family, "label": case.label, "input": kind,

@@ -13,9 +13,12 @@ from models.solid import solid_modes
 from models.transfer import transfer_modal_data
 
 
-@pytest.fixture(autouse=True)
-def cache(tmp_path, monkeypatch):
-    monkeypatch.setenv("TVSID_CACHE", str(tmp_path / "cache"))
+@pytest.fixture(autouse=True, scope="module")
+def cache(tmp_path_factory):
+    """One solid cache for the module's tests (each solve once), never the user's."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("TVSID_CACHE", str(tmp_path_factory.mktemp("cache")))
+        yield
 
 
 def test_the_solid_converges_and_stays_near_beam_theory():
@@ -34,14 +37,15 @@ def test_the_solid_converges_and_stays_near_beam_theory():
     assert {"torsion", "lateral"} <= set(fine.kinds)  # a solid has them; a beam has not
 
 
-def test_the_cache_serves_what_the_solve_gives(tmp_path):
-    case = cases(4, 0)[3]
+def test_the_cache_serves_what_the_solve_gives(tmp_path, monkeypatch):
+    monkeypatch.setenv("TVSID_CACHE", str(tmp_path / "cache"))
+    case = cases(1, 0)[0]
     first = truth_modes(case)
     assert len(list((tmp_path / "cache" / "virtual").glob("*.npz"))) == 1
     again = truth_modes(case)
     assert np.array_equal(first.frequencies_hz, again.frequencies_hz)
     assert first.kinds == again.kinds and np.array_equal(first.uz, again.uz)
-    other = cases(4, 1)[3]  # another beam: another entry, never the first's
+    other = cases(1, 1)[0]  # another beam: another entry, never the first's
     assert not np.array_equal(truth_modes(other).frequencies_hz, first.frequencies_hz)
     assert len(list((tmp_path / "cache" / "virtual").glob("*.npz"))) == 2
 
@@ -50,7 +54,7 @@ def test_the_cache_serves_what_the_solve_gives(tmp_path):
 @pytest.mark.parametrize("kind", ["frf", "ambient"])
 def test_the_chain_from_records_to_the_diagnosis(kind, tmp_path):
     case = cases(4, 0)[3]  # an aluminium beam with a slot a quarter deep at 0.53 L
-    row = run_case(case, kind, tmp_path)
+    row = run_case(case, kind, tmp_path, duration=60.0)  # the bench's records are 120 s
     assert row["bending_found"] == row["bending_in_band"] >= 5
     assert max(row["error_sigmas"]) < 3
     assert row["passed_wrongly"] == 0
