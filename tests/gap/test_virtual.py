@@ -3,6 +3,8 @@ written through pyuff and read back, modes extracted, the torsional mode set asi
 bending modes found within their reported uncertainty, the diagnosis never confidently
 wrong.  The seeded subset of ``tvsid gap-bench --suite virtual``."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -39,13 +41,14 @@ def test_the_solid_converges_and_stays_near_beam_theory():
 
 def test_the_cache_serves_what_the_solve_gives(tmp_path, monkeypatch):
     monkeypatch.setenv("TVSID_CACHE", str(tmp_path / "cache"))
-    case = cases(1, 0)[0]
+    # plain solids on a coarse mesh (the cache keys on every input, the mesh included)
+    case = replace(cases(1, 0)[0], features={"nx": 16})
     first = truth_modes(case)
     assert len(list((tmp_path / "cache" / "virtual").glob("*.npz"))) == 1
     again = truth_modes(case)
     assert np.array_equal(first.frequencies_hz, again.frequencies_hz)
     assert first.kinds == again.kinds and np.array_equal(first.uz, again.uz)
-    other = cases(1, 1)[0]  # another beam: another entry, never the first's
+    other = replace(cases(1, 1)[0], features={"nx": 16})  # another beam: another entry
     assert not np.array_equal(truth_modes(other).frequencies_hz, first.frequencies_hz)
     assert len(list((tmp_path / "cache" / "virtual").glob("*.npz"))) == 2
 
