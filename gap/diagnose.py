@@ -105,7 +105,8 @@ class Diagnosis:
       ``location_likelihood``: with fewer than three modes or frequencies alone, per
       located candidate, ``[[x (m), relative likelihood], ...]`` along the beam;
     - ``set_aside``: the measured modes that are not bending modes, each
-      ``{"frequency_hz", "kind", "reason"}`` (:func:`models.measured.bending.set_aside`);
+      ``{"mode", "frequency_hz", "kind", "reason"}``, ``mode`` its number in the
+      measurement given (:func:`models.measured.bending.set_aside`);
     - ``verdict`` (the :class:`GapVerdict`), ``beam`` (the nominal grown by the effect,
       None when none explains), ``profile`` (x, residual-force profile, growth) and
       ``strain_energy`` (element mid-points, change) for plots.

@@ -321,9 +321,8 @@ def chain_scores(case, modes, measured, d):
 
 def _kept(measured, d):
     """The measured modes the diagnosis kept (those not set aside)."""
-    aside = {round(a["frequency_hz"], 9) for a in d.set_aside}
-    keep = [i for i, f in enumerate(measured.frequencies_hz) if round(f, 9) not in aside]
-    return measured.select(keep)
+    aside = {a["mode"] - 1 for a in d.set_aside}
+    return measured.select(i for i in range(measured.n_modes) if i not in aside)
 
 
 def run_case(case, kind, folder, executor=None, identify=None, duration=DURATION):

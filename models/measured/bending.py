@@ -34,7 +34,8 @@ TWIN_RATIO = 1.25
 
 def set_aside(measured, nominal=None, *, offsets=None):
     """``(kept, aside)``: the ModalData of the modes a bending model can hold, and a list of
-    ``{"frequency_hz", "kind", "reason"}`` for each one set aside (see the module text).
+    ``{"mode", "frequency_hz", "kind", "reason"}`` for each one set aside (``mode``: its
+    1-based number in ``measured``; see the module text).
 
     ``nominal``: the nominal's ModalData at the measured sensors, its bending modes over
     (at least) the measured band; ``offsets``: each sensor's y across the width (m), 0 on
@@ -77,7 +78,7 @@ def set_aside(measured, nominal=None, *, offsets=None):
                                 f"{m[worse, k]:.2f} against {m[other, k]:.2f}): outside the "
                                 f"bending sequence, which holds one mode there")
     keep = [j for j in range(f.size) if j not in aside]
-    out = [{"frequency_hz": float(f[j]), "kind": kind, "reason": reason}
+    out = [{"mode": j + 1, "frequency_hz": float(f[j]), "kind": kind, "reason": reason}
            for j, (kind, reason) in sorted(aside.items())]
     if not keep:
         return None, out

@@ -71,7 +71,7 @@ def test_a_spurious_mode_beside_a_mode_is_outside_the_bending_sequence():
     kept, aside = set_aside(md, nominal)
     assert kept.n_modes == 4 and np.allclose(kept.frequencies_hz, f)
     assert [a["kind"] for a in aside] == ["sequence"]
-    assert aside[0]["frequency_hz"] == pytest.approx(1.05 * f[0])
+    assert aside[0]["mode"] == 2 and aside[0]["frequency_hz"] == pytest.approx(1.05 * f[0])
     assert "a second mode beside" in aside[0]["reason"]
 
 
