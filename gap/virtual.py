@@ -255,7 +255,8 @@ def records(case, modes, folder, kind, duration=DURATION):
         zeta = rng.uniform(0.003, 0.01, modes.frequencies_hz.size)
         lines = np.arange(case.band[0], case.band[1] + LINES / 2, LINES)
         frfs = frf_of_modes(modes.frequencies_hz, modes.uz[:-1], modes.uz[-1], zeta, lines, x,
-                            noise=0.01, rng=rng, source=f"virtual test {case.index}")
+                            noise=0.01, rng=rng, source=f"virtual test {case.index}",
+                            offsets=case.sensors[:, 1])
         path = Path(folder) / f"case{case.index}-frf.uff"
         write_frf(frfs, path)
         return read_frf(path)
@@ -264,7 +265,7 @@ def records(case, modes, folder, kind, duration=DURATION):
             if modes.frequencies_hz[j] < 0.95 * fs / 2
             and np.max(abs(modes.uz[:-1, j])) > 1e-3 * np.max(abs(modes.uz[:-1]))]
     md = ModalData(modes.frequencies_hz[seen], modes.uz[:-1, seen], x,
-                   source=f"virtual ambient test {case.index}")
+                   source=f"virtual ambient test {case.index}", offsets=case.sensors[:, 1])
     rec = ambient_records(md, fs, duration, damping=rng.uniform(0.003, 0.01, len(seen)),
                           noise=0.05, seed=int(rng.integers(2**31)))
     path = Path(folder) / f"case{case.index}-ambient.uff"
@@ -329,7 +330,7 @@ def run_case(case, kind, folder, executor=None, identify=None, duration=DURATION
     modes = truth_modes(case)
     data = records(case, modes, folder, kind, duration)
     measured = modes_of(case, data, kind)
-    d = diagnose(case.nominal, measured, executor=executor, offsets=case.sensors[:, 1])
+    d = diagnose(case.nominal, measured, executor=executor)  # the offsets: the file's
     row = {"case": case.index, "family": case.family, "label": case.label, "input": kind,
            "expected": case.expected, "stated": True, "n_measured": measured.n_modes,
            "set_aside": d.set_aside, **chain_scores(case, modes, measured, d)}

@@ -301,9 +301,12 @@ class FEModel:
     def interpolation(self, positions):
         """Matrix T (n_positions, n_free) with w(x) = T @ q (Hermite cubic shape functions;
         read-only: cached by mesh and positions, which a fit keeps)."""
+        from .modal import POSITION_TOLERANCE
+
         positions = np.asarray(positions, dtype=float)
-        if positions.size and (positions.min() < -1e-12 or positions.max() > self.beam.length
-                               + 1e-12):
+        tol = POSITION_TOLERANCE * self.beam.length  # a file's rounding: read at the end
+        if positions.size and (positions.min() < -tol or positions.max() > self.beam.length
+                               + tol):
             raise ValueError(f"positions must lie on the beam [0, {self.beam.length}] m")
         key = (np.asarray(self.nodes, dtype=float).tobytes(),
                np.asarray(self.free, dtype=np.intp).tobytes(), positions.tobytes())

@@ -22,6 +22,7 @@ __all__ = [
     "mac",
     "modal_analysis",
     "normalize_shapes",
+    "POSITION_TOLERANCE",
     "pair_modes",
     "mismatch_message",
     "rayleigh_quotients",
@@ -36,6 +37,10 @@ __all__ = [
 # UFF header keeps 6 significant digits; no frequency estimate resolves 1e-6)
 SENSOR_RESOLUTION = 1e-4
 FREQUENCY_RESOLUTION = 1e-6
+# a sensor this fraction of the length past an end is at the end: UFF dataset 15 writes a
+# coordinate to 6 significant digits (E13.5), so a sensor at the tip of a 0.9455145 m beam
+# comes back at 0.945515 m
+POSITION_TOLERANCE = 1e-5
 # a mode shape's largest magnitude (its scale is free): within this range its squares and
 # their sums stay normal floats (1e200 overflowed to inf, 1e-300 underflowed to 0)
 SHAPE_RANGE = (1e-100, 1e100)
@@ -83,6 +88,9 @@ class ModalData:
     # frequency's standard deviation in Hz and the shape's relative to its largest entry
     frequency_std: np.ndarray | None = None
     shape_std: np.ndarray | None = None
+    # each sensor's y across the width (m) from the centreline, when known (UFF dataset
+    # 15, or the JSON's "offsets"): what tells a twisting (torsional) mode from bending
+    offsets: np.ndarray | None = None
 
     def __post_init__(self):
         src = self.source
@@ -142,12 +150,21 @@ class ModalData:
                 raise ModalDataError(f"{src}: damping ratios must be {f.size} finite values "
                                      f">= 0, got {z.tolist()}")
             object.__setattr__(self, "damping_ratios", _frozen(z))
+        if self.offsets is not None:
+            y = np.asarray(self.offsets, dtype=float).ravel()
+            if self.positions is None or y.size != self.positions.size or not np.all(
+                    np.isfinite(y)):
+                raise ModalDataError(f"{src}: offsets must be one finite y (m) per sensor "
+                                     f"position, got {y.tolist()}")
+            object.__setattr__(self, "offsets", _frozen(y))
         if self.positions is not None and np.any(np.diff(self.positions) < 0):
             # sensors in any order (a roving test's files): sorted, with their shape rows
             order = np.argsort(self.positions, kind="stable")
             object.__setattr__(self, "positions", _frozen(self.positions[order]))
             if self.shapes is not None:
                 object.__setattr__(self, "shapes", _frozen(self.shapes[order]))
+            if self.offsets is not None:
+                object.__setattr__(self, "offsets", _frozen(self.offsets[order]))
         for name in ("frequency_std", "shape_std"):
             v = getattr(self, name)
             if v is None:
@@ -189,7 +206,7 @@ class ModalData:
                 a is not None and b is not None and a.shape == b.shape and np.array_equal(a, b))
         return all(same(getattr(self, k), getattr(other, k)) for k in
                    ("frequencies_hz", "shapes", "positions", "damping_ratios",
-                    "frequency_std", "shape_std"))
+                    "frequency_std", "shape_std", "offsets"))
 
     def check_layout(self, length):
         """The sensors can carry these shapes on a beam of ``length`` (m): on the beam, at
@@ -198,7 +215,8 @@ class ModalData:
         x = self.positions
         if x is None:
             return
-        if x.min() < -1e-9 * length or x.max() > length * (1 + 1e-9):
+        if x.min() < -POSITION_TOLERANCE * length or x.max() > length * (
+                1 + POSITION_TOLERANCE):
             raise ModalDataError(f"{self.source}: sensor positions {x.min():.6g}..{x.max():.6g}"
                                  f" m lie outside the beam [0, {length:.6g}] m")
         if self.shapes is None:
@@ -252,7 +270,7 @@ class ModalData:
     def _with(self, **changes):
         fields = {k: getattr(self, k) for k in
                   ("frequencies_hz", "shapes", "positions", "damping_ratios", "source",
-                   "frequency_std", "shape_std")}
+                   "frequency_std", "shape_std", "offsets")}
         return ModalData(**(fields | changes))
 
     def to_dict(self):
@@ -260,6 +278,8 @@ class ModalData:
         out = {"frequencies_hz": self.frequencies_hz.tolist()}
         if self.positions is not None:
             out["positions"] = self.positions.tolist()
+        if self.offsets is not None:
+            out["offsets"] = self.offsets.tolist()
         if self.shapes is not None:
             out["shapes"] = self.shapes.T.tolist()  # one list per mode
         if self.damping_ratios is not None:

@@ -90,4 +90,7 @@ def format_identification(out):
                       f", held-out gap shrinks {100 * g['shrink_heldout']:.0f}%")
             lines.append(f"gap:         {g['effect']}{where}{shrink}: the model space lacks "
                          f"this effect")
+    for a in out.get("set_aside") or ():
+        lines.append(f"set aside:   mode {a['mode']} at {a['frequency_hz']:.4f} Hz: "
+                     f"{a['reason']}")
     return "\n".join(lines)

@@ -16,6 +16,8 @@ import numpy as np
 
 from gap import diagnose
 from models.beam import assemble
+from models.measured.bending import set_aside
+from models.modal import ModalDataError
 from paramid import EquationError, ParamIdError, ef, guyan
 
 from .modelid import (
@@ -28,7 +30,7 @@ from .modelid import (
 )
 
 __all__ = ["PENALTY", "Identification", "ParameterEstimate", "apriori_beam", "common_fe",
-           "errors", "identify", "parameter_only"]
+           "errors", "identify", "parameter_only", "torsion_set_aside"]
 
 PENALTY = 1e3
 # the gap diagnosis's noise under the paper's threshold objective, which knows none
@@ -154,9 +156,12 @@ class Identification(ModelIdentification):
     estimate: ParameterEstimate | None = field(default=None, repr=False)
     # the gap diagnosis found what the space lacks (an effect, or none explains the misfit)
     outside_space: bool = False
+    # the measured modes no bending model can hold, each with its reason
+    # (models.measured.bending.set_aside)
+    set_aside: tuple = ()
 
     @classmethod
-    def of(cls, model, gap, apriori_beam, estimate):
+    def of(cls, model, gap, apriori_beam, estimate, set_aside=()):
         """One verdict: a model the diagnosis finds the space lacking for is not exact."""
         fields = {k: getattr(model, k) for k in (*ModelIdentification.KEYS, "result", "kb",
                                                  "judgement")}
@@ -164,11 +169,12 @@ class Identification(ModelIdentification):
         if outside:
             fields["exact"] = False
         return cls(**fields, gap=gap, apriori_beam=apriori_beam, estimate=estimate,
-                   outside_space=outside)
+                   outside_space=outside, set_aside=tuple(set_aside))
 
     def to_dict(self):
         return super().to_dict() | {
             "outside_space": self.outside_space,
+            "set_aside": list(self.set_aside),
             "gap": None if self.gap is None else self.gap.to_dict(),
             "parameters": None if self.estimate is None else
             {k: float(v) for k, v in self.estimate.parameters.items()}}
@@ -248,7 +254,13 @@ def identify(measured, space="beam", *, strategy="best-first", threshold=DEFAULT
     parameter ID.  Returns an :class:`Identification`; frequency-only data gives the model
     alone (no matrices can be identified without shapes: ``estimate`` None).
     ``diagnose_gap=False`` leaves the diagnosis out (the paper's method alone).
+
+    Only bending modes are identified: a mode whose sensors off the centreline move more
+    than those on it (torsion; the file's ``offsets``) is set aside first, with its reason
+    (``set_aside``; the model-free test of :func:`models.measured.bending.set_aside`: the
+    space's models differ too much in shape for the nominal's tests).
     """
+    measured, aside = torsion_set_aside(measured)
     if objective is None:
         objective = objective_for(kind, threshold=threshold, alpha=alpha,
                                   noise_freq=noise_freq, noise_shape=noise_shape, noise=noise,
@@ -261,7 +273,7 @@ def identify(measured, space="beam", *, strategy="best-first", threshold=DEFAULT
                                                               strict=True))
     beam = apriori_beam(model.frame, model.added_mass)
     if measured.shapes is None or measured.positions is None:
-        return Identification.of(model, None, beam, None)
+        return Identification.of(model, None, beam, None, aside)
     gap = None
     if diagnose_gap and (levels is None or not model.exact) and measured.n_modes >= 3:
         noise_freq, noise_shape = levels or (None, None)
@@ -278,4 +290,15 @@ def identify(measured, space="beam", *, strategy="best-first", threshold=DEFAULT
         if gap.beam is not None:
             beam = gap.beam
     estimate = parameter_only(measured, beam, truth=truth, identifier=identifier)
-    return Identification.of(model, gap, beam, estimate)
+    return Identification.of(model, gap, beam, estimate, aside)
+
+
+def torsion_set_aside(measured):
+    """``(measured's modes that do not twist the section, those set aside with their
+    reasons)``, by the sensors' ``offsets`` (:func:`models.measured.bending.set_aside`
+    without a nominal); a ModalDataError when every mode twists."""
+    kept, aside = set_aside(measured)
+    if kept is None:
+        raise ModalDataError(f"{measured.source}: no mode left to identify: every one is "
+                             f"set aside ({'; '.join(a['reason'] for a in aside)})")
+    return kept, aside

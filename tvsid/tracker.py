@@ -39,7 +39,7 @@ from .modelid import (
     root_of,
     space_net,
 )
-from .pipeline import identify, parameter_only
+from .pipeline import identify, parameter_only, torsion_set_aside
 
 # what an epoch's record holds of its model identification (with "searched")
 RECORD_KEYS = ("model", "boundary", "added_mass", "J", "evaluations", "exact", "path",
@@ -426,6 +426,7 @@ class Tracker:
             raise ParamIdError(f"{measured.source}: tracking identifies the parameters "
                                f"each epoch and needs mode shapes at known positions")
         t0 = time.perf_counter()
+        measured, aside = torsion_set_aside(measured)  # only bending modes are tracked
         kept, checked, checks = False, None, 0
         if self.current is not None:
             check_sensors(root_of(self.kb), measured)
@@ -448,6 +449,7 @@ class Tracker:
         self._replicates()
         out = {k: getattr(res, k) for k in RECORD_KEYS}
         out["outside_space"] = bool(getattr(res, "outside_space", False))
+        out["set_aside"] = aside
         out["evaluations"] = res.evaluations + (checks if not kept else 0)
         if gap is not None:
             g = gap.to_dict()

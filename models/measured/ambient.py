@@ -42,7 +42,7 @@ import numpy as np
 import scipy.linalg
 
 from ..modal import ModalData, ModalDataError, mac
-from .uff import node_positions, read_sets, regular_file
+from .uff import node_coordinates, read_sets, regular_file
 
 __all__ = ["MIN_PERIODS", "Records", "ambient_records", "modes_from_records", "read_records",
            "ssi_cov", "write_records"]
@@ -61,12 +61,14 @@ STABLE = {"freq": 0.01, "damping": 0.05, "mac": 0.98}
 @dataclass(frozen=True)
 class Records:
     """Time records: ``data`` (samples x sensors, m/s^2), sampling rate ``fs`` (Hz), the
-    sensors' ``positions`` (m) and the ``source`` file(s)."""
+    sensors' ``positions`` (m), the ``source`` file(s), and the sensors' ``offsets``
+    across the width (m from the centreline; None when not known)."""
 
     data: np.ndarray
     fs: float
     positions: np.ndarray
     source: str
+    offsets: np.ndarray | None = None
 
     @property
     def duration(self):
@@ -142,12 +144,12 @@ def _read_uff(paths):
         raise ModalDataError(f"{paths[0]}: the time responses have different lengths")
     if any(not np.allclose(t, times[0]) for t in times):
         raise ModalDataError(f"{paths[0]}: the time responses have different time axes")
-    x = node_positions(sets_all, nodes, None, paths[0])
+    x, y = node_coordinates(sets_all, nodes, None, paths[0])
     return _records(np.column_stack(channels), times[0], np.asarray(x, dtype=float),
-                    ", ".join(map(str, paths)))
+                    ", ".join(map(str, paths)), y)
 
 
-def _records(data, t, positions, source):
+def _records(data, t, positions, source, offsets=None):
     dt = np.diff(t)
     if dt.size < 2 or np.any(dt <= 0) or not np.allclose(dt, dt[0], rtol=1e-6):
         raise ModalDataError(f"{source}: the time steps must be positive and equal")
@@ -156,7 +158,8 @@ def _records(data, t, positions, source):
         raise ModalDataError(f"{source}: the channel of the sensor at {positions[const[0]]:g} "
                              f"m is constant (a dead sensor?)")
     order = np.argsort(positions, kind="stable")
-    return Records(data[:, order], 1.0 / float(dt[0]), positions[order], source)
+    return Records(data[:, order], 1.0 / float(dt[0]), positions[order], source,
+                   None if offsets is None else np.asarray(offsets, dtype=float)[order])
 
 
 def _covariances(y, lags):
@@ -295,7 +298,7 @@ def modes_from_records(rec, *, band=None, max_order=60, block_rows=None):
                              f"again in the record's segments")
     shapes = shapes[:, keep] / np.max(np.abs(shapes[:, keep]), axis=0)
     return ModalData(f[keep], shapes, rec.positions, z[keep], source=where,
-                     frequency_std=f_std[keep], shape_std=s_std[keep])
+                     frequency_std=f_std[keep], shape_std=s_std[keep], offsets=rec.offsets)
 
 
 def _shape(group):
@@ -341,8 +344,9 @@ def _bootstrap(rec, f, shapes, order, p):
 
 
 def write_records(rec, path, *, binary=False):
-    """Write :class:`Records` as UFF (dataset 15 of the sensors' nodes on the x axis, one
-    dataset 58 of function type 1 per sensor) or CSV, by the suffix, atomically."""
+    """Write :class:`Records` as UFF (dataset 15 of the sensors' nodes at x along the beam,
+    y their offsets; one dataset 58 of function type 1 per sensor) or CSV (positions only),
+    by the suffix, atomically."""
     from frames.files import atomic_write
 
     path = Path(path)
@@ -363,7 +367,8 @@ def write_records(rec, path, *, binary=False):
     nodes = np.arange(1, m + 1)
     zeros = np.zeros(m)
     sets = [pyuff.prepare_15(node_nums=nodes, def_cs=np.ones(m, int), disp_cs=np.ones(m, int),
-                             color=np.ones(m, int), x=rec.positions, y=zeros, z=zeros,
+                             color=np.ones(m, int), x=rec.positions,
+                             y=zeros if rec.offsets is None else rec.offsets, z=zeros,
                              return_full_dict=True)]
     for k, node in enumerate(nodes):
         sets.append(pyuff.prepare_58(
@@ -402,4 +407,4 @@ def ambient_records(modal, fs, duration, *, damping=0.01, noise=0.05, seed=0):
         y += np.outer(q / np.std(q), modal.shapes[:, k])
     y += noise * float(np.std(y)) * rng.standard_normal(y.shape)
     return Records(y, float(fs), np.asarray(modal.positions, dtype=float),
-                   f"ambient records of {modal.source}")
+                   f"ambient records of {modal.source}", modal.offsets)

@@ -38,13 +38,16 @@ def set_aside(measured, nominal=None, *, offsets=None):
     1-based number in ``measured``; see the module text).
 
     ``nominal``: the nominal's ModalData at the measured sensors, its bending modes over
-    (at least) the measured band; ``offsets``: each sensor's y across the width (m), 0 on
-    the centreline.  Without shapes nothing can be told and every mode is kept.
+    (at least) the measured band, or None for the first test alone; ``offsets``: each
+    sensor's y across the width (m), 0 on the centreline (default ``measured.offsets``,
+    from the file).  Without shapes nothing can be told and every mode is kept.
     """
     if measured.shapes is None:
         return measured, []
     f, phi = measured.frequencies_hz, measured.shapes
     aside = {}
+    if offsets is None:
+        offsets = measured.offsets
     if offsets is not None:
         y = np.asarray(offsets, dtype=float)
         off, on = abs(y) > 1e-6, abs(y) <= 1e-6

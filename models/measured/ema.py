@@ -346,7 +346,8 @@ def extract(frfs, band=None, n_modes=None, *, near=None, max_order=40, tol_freq=
                           zip(fn[order], zeta[order], strict=True)])
     modal = ModalData(fn[order], normalize_shapes(normal[:, order]), frfs.positions,
                       zeta[order], source=f"modes of {frfs.source}",
-                      frequency_std=np.maximum(spread, floor), shape_std=shape_std)
+                      frequency_std=np.maximum(spread, floor), shape_std=shape_std,
+                      offsets=frfs.offsets)
     return Extraction(modal, spread,
                       np.array([c["orders"] for c in chosen])[order], corr[order], diagram,
                       R, frfs, band, snapped, tuple(aside))

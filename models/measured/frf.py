@@ -22,7 +22,7 @@ import numpy as np
 import scipy.linalg
 
 from ..modal import ModalDataError
-from .uff import node_positions, read_sets
+from .uff import node_coordinates, read_sets
 
 __all__ = ["FORMS", "FRFs", "frf_of", "frf_of_modes", "frfs_of_sets", "rayleigh", "read_frf",
            "write_frf"]
@@ -62,7 +62,8 @@ class FRFs:
 
     ``H`` is (n_responses, n_lines) complex on ``frequencies_hz``; ``nodes`` are the UFF
     response node numbers, ``positions`` their x (m) along the beam, ``direction`` the
-    response direction (1..3: x, y, z), ``reference`` the (node, direction) of the force.
+    response direction (1..3: x, y, z), ``reference`` the (node, direction) of the force;
+    ``offsets`` the responses' y across the width (m from the centreline; None: unknown).
     """
 
     frequencies_hz: np.ndarray
@@ -73,6 +74,7 @@ class FRFs:
     direction: int = 3
     converted_from: tuple = ("accelerance",)
     source: str = "<frfs>"
+    offsets: np.ndarray | None = None
 
     form = "accelerance"
 
@@ -92,6 +94,12 @@ class FRFs:
         object.__setattr__(self, "H", H)
         object.__setattr__(self, "nodes", np.asarray(self.nodes, int))
         object.__setattr__(self, "positions", np.asarray(self.positions, float))
+        if self.offsets is not None:
+            y = np.asarray(self.offsets, float)
+            if y.shape != self.positions.shape or not np.all(np.isfinite(y)):
+                raise ModalDataError(f"{self.source}: offsets must be one finite y (m) per "
+                                     f"response")
+            object.__setattr__(self, "offsets", y)
 
     def __repr__(self):
         f = self.frequencies_hz
@@ -203,8 +211,8 @@ def frfs_of_sets(files, *, direction=None, positions=None):
             raise ModalDataError(f"{path}: two FRFs for node {node} direction {direction} "
                                  f"(also in {seen[node]})")
         seen[node] = path
-    x = node_positions([s for _, sets in files for s in sets], [r[0] for r in rows],
-                        positions, paths[0])
+    x, y = node_coordinates([s for _, sets in files for s in sets], [r[0] for r in rows],
+                            positions, paths[0])
     freq = first[1]
     H = np.array([np.sign(d) * _to_accelerance(data, freq, form)
                   for _, d, form, data, _ in rows])
@@ -212,7 +220,7 @@ def frfs_of_sets(files, *, direction=None, positions=None):
     return FRFs(freq, H[order], np.array([r[0] for r in rows])[order], x[order],
                 reference=reference, direction=direction,
                 converted_from=tuple(sorted({r[2] for r in rows})),
-                source=", ".join(map(str, paths)))
+                source=", ".join(map(str, paths)), offsets=None if y is None else y[order])
 
 
 def _reference(rows, first):
@@ -236,7 +244,8 @@ def _reference(rows, first):
 
 
 def write_frf(frfs, path, *, form="accelerance", binary=False):
-    """Write datasets 15 (nodes on the x axis) and one 58 (or 58b) per FRF, atomically."""
+    """Write datasets 15 (the nodes at x along the beam, y their offsets) and one 58 (or
+    58b) per FRF, atomically."""
     import pyuff
 
     from frames.files import atomic_write
@@ -247,7 +256,8 @@ def write_frf(frfs, path, *, form="accelerance", binary=False):
     zeros = np.zeros(nodes.size)
     sets = [pyuff.prepare_15(node_nums=nodes, def_cs=np.ones(nodes.size, int),
                              disp_cs=np.ones(nodes.size, int), color=np.ones(nodes.size, int),
-                             x=frfs.positions, y=zeros, z=zeros, return_full_dict=True)]
+                             x=frfs.positions, y=zeros if frfs.offsets is None else
+                             frfs.offsets, z=zeros, return_full_dict=True)]
     H = frfs.as_form(form)
     f = frfs.frequencies_hz
     even = bool(np.allclose(np.diff(f), f[1] - f[0], rtol=1e-9))
@@ -324,11 +334,13 @@ def frf_of(fe, positions, reference, frequencies_hz, *, C=None, noise=0.0, rng=N
 
 
 def frf_of_modes(frequencies_hz, shapes, reference_shape, damping, lines_hz, positions, *,
-                 reference_node=None, noise=0.0, rng=None, source="FRFs of modes"):
+                 reference_node=None, noise=0.0, rng=None, source="FRFs of modes",
+                 offsets=None):
     """Accelerance FRFs by modal superposition: ``shapes`` (sensors, modes) and
     ``reference_shape`` (modes,) mass-normalised (m/sqrt(kg)) at the responses and at the
     force, modal ``damping`` ratios; ``noise`` as :func:`frf_of`.  The force acts at
-    ``reference_node`` (a response's node number, 1-based) or off the sensors."""
+    ``reference_node`` (a response's node number, 1-based) or off the sensors; ``offsets``:
+    the responses' y across the width (m)."""
     f = np.asarray(lines_hz, float)
     w = 2 * np.pi * f[None, :]
     wn = 2 * np.pi * np.asarray(frequencies_hz, float)[:, None]
@@ -342,4 +354,4 @@ def frf_of_modes(frequencies_hz, shapes, reference_shape, damping, lines_hz, pos
     nodes = np.arange(1, len(positions) + 1)
     ref = int(reference_node) if reference_node is not None else len(positions) + 1
     return FRFs(f, H, nodes, np.asarray(positions, float), reference=(ref, 3), direction=3,
-                source=source)
+                source=source, offsets=offsets)

@@ -25,7 +25,7 @@ import numpy as np
 from frames.files import atomic_write
 
 from ..modal import ModalData, ModalDataError
-from .uff import UFF_SUFFIXES, node_positions, read_sets, regular_file
+from .uff import UFF_SUFFIXES, node_coordinates, read_sets, regular_file
 
 __all__ = ["UFF_SUFFIXES", "read_beam", "read_json", "read_modal", "read_uff", "write_beam",
            "write_json", "write_modal", "write_uff"]
@@ -117,8 +117,8 @@ def read_json(path):
     data = _parse(path, json.loads, "JSON")
     if not isinstance(data, dict) or "frequencies_hz" not in data:
         raise ModalDataError(f"{path}: expected an object with 'frequencies_hz'")
-    unknown = set(data) - {"frequencies_hz", "positions", "shapes", "damping_ratios",
-                           "frequency_std", "shape_std"}
+    unknown = set(data) - {"frequencies_hz", "positions", "offsets", "shapes",
+                           "damping_ratios", "frequency_std", "shape_std"}
     if unknown:
         raise ModalDataError(f"{path}: unknown keys {sorted(unknown)}")
     f = _numbers(data["frequencies_hz"], "frequencies_hz", path, 1)
@@ -137,7 +137,12 @@ def read_json(path):
              if k in data}
     if "shape_std" in noise and shapes is None:
         raise ModalDataError(f"{path}: 'shape_std' given without 'shapes'")
-    return ModalData(f, shapes, x, z, source=str(path), **noise)
+    y = None
+    if "offsets" in data:
+        if x is None:
+            raise ModalDataError(f"{path}: 'offsets' given without 'positions'")
+        y = _numbers(data["offsets"], "offsets", path, 1)
+    return ModalData(f, shapes, x, z, source=str(path), offsets=y, **noise)
 
 
 def write_json(modal, path):
@@ -212,16 +217,17 @@ def read_uff(path, *, component=3, positions=None, band=None, n_modes=None):
             damping.append(float(s.get("modal_damp_vis", 0.0) or 0.0))
             col = np.real(np.array([values[n] for n in nodes0]))
         columns.append(col)
-    x = node_positions(sets, nodes0, positions, path)
+    x, y = node_coordinates(sets, nodes0, positions, path)
     order = np.argsort(x, kind="stable")
     shapes = np.column_stack(columns)[order]
     z = np.array(damping)
     return ModalData(np.array(freqs), shapes, x[order], z if np.any(z > 0) else None,
-                     source=str(path))
+                     source=str(path), offsets=None if y is None else y[order])
 
 
 def write_uff(modal, path, *, node_numbers=None):
-    """Write datasets 15 (nodes on the x axis) and 55 (one per mode, deflection as z)."""
+    """Write datasets 15 (the nodes at x along the beam, y their offsets across it) and 55
+    (one per mode, deflection as z)."""
     import pyuff
 
     if modal.shapes is None or modal.positions is None:
@@ -232,7 +238,8 @@ def write_uff(modal, path, *, node_numbers=None):
     zeros = np.zeros(nodes.size)
     sets = [pyuff.prepare_15(node_nums=nodes, def_cs=np.ones(nodes.size, int),
                              disp_cs=np.ones(nodes.size, int), color=np.ones(nodes.size, int),
-                             x=modal.positions, y=zeros, z=zeros, return_full_dict=True)]
+                             x=modal.positions, y=zeros if modal.offsets is None else
+                             modal.offsets, z=zeros, return_full_dict=True)]
     for j in range(modal.n_modes):
         damp = 0.0 if modal.damping_ratios is None else float(modal.damping_ratios[j])
         ds = pyuff.prepare_55(

@@ -12,7 +12,8 @@ import numpy as np
 
 from ..modal import ModalDataError
 
-__all__ = ["UFF_SUFFIXES", "check_complete", "node_positions", "read_sets", "regular_file"]
+__all__ = ["UFF_SUFFIXES", "check_complete", "node_coordinates", "node_positions", "read_sets",
+           "regular_file"]
 
 UFF_SUFFIXES = (".uff", ".unv")
 # datasets the readers use (15 and 2411 nodes, 55 modes, 58 functions) and those they may
@@ -87,8 +88,18 @@ def check_complete(path):
 
 
 def node_positions(sets, nodes, positions, path):
-    """x (m) of each of ``nodes``: from ``positions`` ({node: x}) when given, else from the
-    datasets 15 (or 2411) among ``sets``; a node without one is an error naming ``path``."""
+    """x (m) of each of ``nodes`` (:func:`node_coordinates`)."""
+    return node_coordinates(sets, nodes, positions, path)[0]
+
+
+def node_coordinates(sets, nodes, positions, path):
+    """``(x, offsets)`` of each of ``nodes``: x (m) along the beam from ``positions``
+    ({node: x}) when given, else from the datasets 15 (or 2411) among ``sets`` (a node
+    without one is an error naming ``path``); ``offsets``: each node's y across the width
+    (m) from the centreline, taken as the nodes' median y (where most sensors of a beam
+    test sit), or None when no y is known or every node has the same (a test with every
+    sensor on one line tells no twist)."""
+    ys = {}
     if positions is not None:
         coords = {int(k): float(v) for k, v in positions.items()}
     else:
@@ -98,15 +109,24 @@ def node_positions(sets, nodes, positions, path):
                 try:
                     nums = np.asarray(s["node_nums"]).astype(int).tolist()
                     xs = np.asarray(s["x"], float).tolist()
+                    yv = np.asarray(s.get("y", np.zeros(len(xs))), float).tolist()
                 except (KeyError, TypeError, ValueError):
-                    nums, xs = [], None
-                if xs is None or len(nums) != len(xs) or not np.all(np.isfinite(xs)):
+                    nums, xs, yv = [], None, None
+                if xs is None or len(nums) != len(xs) or len(yv) != len(xs) or not (
+                        np.all(np.isfinite(xs)) and np.all(np.isfinite(yv))):
                     raise ModalDataError(f"{path}: block {i} (dataset {s.get('type')}, node "
                                          f"coordinates) is damaged: node numbers and "
                                          f"coordinates do not pair, or are not finite")
                 coords.update(zip(nums, xs, strict=True))
+                ys.update(zip(nums, yv, strict=True))
     missing = [n for n in nodes if n not in coords]
     if missing:
         raise ModalDataError(f"{path}: node(s) {missing[:8]} have no coordinates (dataset 15 "
                              f"missing or incomplete; or pass positions={{node: x}})")
-    return np.array([coords[n] for n in nodes])
+    x = np.array([coords[n] for n in nodes])
+    if not ys or any(n not in ys for n in nodes):
+        return x, None
+    y = np.array([ys[n] for n in nodes])
+    if np.ptp(y) == 0:
+        return x, None
+    return x, y - float(np.median(y))
