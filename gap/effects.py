@@ -249,11 +249,14 @@ EFFECTS = (
     Effect("stiffness_scale", "stiffness", "", ("factor on EI",),
            lambda b: [(0.5, 2.0)], (False,),
            lambda b, v: b.with_segment(0.0, b.length, stiffness_factor=v[0])),
-    # a crack, corrosion, a loose bolt: EI reduced over a width, fitted (0.02-0.3 L)
+    # a crack, corrosion, a loose bolt, a soft layer under a clamp: EI reduced over a
+    # width (0.02-0.3 L) by a factor from 0.01 to 1, fitted in log space: a factor is a
+    # ratio, so 0.02, 0.05 and 0.1 are as far apart as 0.2, 0.5 and 1 (on a linear scale
+    # the scan's lowest level, 0.145, left a root 20 times softer to a local minimum)
     Effect("local_stiffness_loss", "stiffness", "",
            ("position (m)", "factor on EI", "width (m)"),
-           lambda b: [(0.0, b.length), (0.05, 1.0), (0.02 * b.length, 0.3 * b.length)],
-           (False, False, True), _local_loss, located=True),
+           lambda b: [(0.0, b.length), (0.01, 1.0), (0.02 * b.length, 0.3 * b.length)],
+           (False, True, True), _local_loss, located=True),
     # from 0.95 of the beam's own buckling load in compression (a compressed member may
     # carry most of it) to 50 pinned-pinned loads of tension
     Effect("axial_load", "stiffness", "", ("axial load (N, tension +)",),

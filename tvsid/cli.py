@@ -789,6 +789,24 @@ def emit(result, formatter, fmt):
         _stdout(formatter(result))
 
 
+BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def _one_blas_thread():
+    """BLAS on one thread, unless the user set its thread count: the matrices are small
+    (a beam's 62-400 DOFs, an SSI's Toeplitz), and a thread per core made them slower --
+    an eigen-solve of 62 DOFs 1.5 times, SSI 1.3-1.6 times on 2 cores, 2.5 times when
+    another job shares them (``tvsid bench --only models`` measures it side by side).
+    The environment carries the limit to Dask's local workers."""
+    if any(name in os.environ for name in BLAS_THREADS):
+        return
+    from threadpoolctl import threadpool_limits
+
+    for name in BLAS_THREADS:
+        os.environ[name] = "1"
+    threadpool_limits(1, user_api="blas")
+
+
 def main(argv=None):
     parser = build_parser()
     try:
@@ -799,6 +817,7 @@ def main(argv=None):
                         stream=sys.stderr, format="%(levelname)s %(name)s: %(message)s")
     for handler in logging.getLogger().handlers:  # libraries that set their own loggers'
         handler.setLevel(logging.INFO if args.verbose else logging.WARNING)  # levels (Dask)
+    _one_blas_thread()
     try:
         _band(args)
         result, formatter = args.run(args)

@@ -21,6 +21,18 @@ def measured(truth, seed=1, shapes=True):
     return md if shapes else md.without_shapes()
 
 
+def test_a_root_many_times_softer_is_a_local_stiffness_loss_there():
+    # a soft layer under the clamp: EI x 0.03 over the first 4.3% of the length.  The
+    # factor is fitted in log space from 0.01: on the linear 0.05-1 range it had, the
+    # scan's lowest level (0.145) left the fit in a local minimum 70 times the optimum's
+    # cost (a 3-D solid's pad in the virtual suite, answered with a pair)
+    d = diagnose(BEAM, measured(BEAM.with_segment(0.0, 0.043, 0.03)), noise_shape=0.03,
+                 effects=["local_stiffness_loss"], pairs=False)
+    assert d.effect == "local_stiffness_loss"
+    assert d.parameters["factor on EI"] == pytest.approx(0.03, rel=0.3)
+    assert d.location < 0.05 and d.p_value > 0.01
+
+
 def test_a_local_stiffness_loss_is_found_and_placed():
     d = diagnose(BEAM, measured(BEAM.with_segment(0.55, 0.65, 0.4)), noise_shape=0.03)
     assert d.effect == "local_stiffness_loss"

@@ -1,6 +1,7 @@
 """The command line: exit codes, JSON on stdout, one-line errors."""
 
 import json
+import os
 import subprocess
 import sys
 
@@ -211,3 +212,24 @@ def test_bench_report_table_and_json(capsys):
         assert r["ratio"] == pytest.approx(r["value"] / r["baseline_value"])
     assert set(report["seconds"]) == {"models"}
     assert main(["bench", "--only", "nothing"]) == 2  # argparse's refusal, returned
+
+
+def test_blas_runs_on_one_thread_unless_the_user_says(monkeypatch):
+    # (numpy and scipy's BLAS loaded: a library loaded later reads the environment)
+    import scipy.linalg  # noqa: F401
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    from tvsid import cli
+
+    for name in cli.BLAS_THREADS:
+        monkeypatch.delenv(name, raising=False)
+    with threadpool_limits(2, user_api="blas"):
+        cli._one_blas_thread()
+        assert all(os.environ[name] == "1" for name in cli.BLAS_THREADS)
+        assert {i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"} == {1}
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "2")  # the user's choice stands
+    monkeypatch.delenv("OMP_NUM_THREADS")
+    with threadpool_limits(2, user_api="blas"):
+        cli._one_blas_thread()
+        assert "OMP_NUM_THREADS" not in os.environ
+        assert {i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"} == {2}

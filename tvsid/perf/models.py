@@ -6,10 +6,13 @@
    memoized read.
 2. A 200-element beam: FE assembly plus eigensolution (``assemble`` + ``modal_analysis``)
    against ``scipy.linalg.eigh`` alone on the same matrices: the overhead ratio.
+3. The eigen-solve the fits call most (a 30-element beam, 62 DOFs, every mode) with BLAS on
+   one thread, as ``tvsid`` runs it (:func:`tvsid.cli.main`), against BLAS on every core.
 
     python benchmarks/models_bench.py [--json]
 """
 
+import os
 
 import numpy as np
 import scipy.linalg
@@ -63,6 +66,18 @@ def run():
     rows["eigh_200_alone_s"] = best(lambda: scipy.linalg.eigh(fe.K, fe.M,
                                                              subset_by_index=[0, 6]))
     rows["fe_overhead_ratio"] = rows["fe_200_assemble_and_solve_s"] / rows["eigh_200_alone_s"]
+    from threadpoolctl import threadpool_limits
+
+    small = assemble(beam.with_mass(0.4 * beam.length, 0.05), 30)
+
+    def solve():
+        return scipy.linalg.eigh(small.K, small.M, driver="gvd")
+
+    with threadpool_limits(1, user_api="blas"):
+        rows["eigh_62_one_thread_s"] = best(solve, 200)
+    with threadpool_limits(os.cpu_count() or 1, user_api="blas"):
+        rows["eigh_62_every_core_s"] = best(solve, 200)
+    rows["one_thread_speedup"] = rows["eigh_62_every_core_s"] / rows["eigh_62_one_thread_s"]
     return rows
 
 
@@ -74,7 +89,10 @@ def format_result(rows):
             f"200-element beam: assemble + solve "
             f"{1e3 * rows['fe_200_assemble_and_solve_s']:.1f} ms vs eigh alone "
             f"{1e3 * rows['eigh_200_alone_s']:.1f} ms: overhead ratio "
-            f"{rows['fe_overhead_ratio']:.2f}")
+            f"{rows['fe_overhead_ratio']:.2f}\n"
+            f"62-DOF eigen-solve: BLAS on one thread {1e3 * rows['eigh_62_one_thread_s']:.3f} ms "
+            f"vs on every core {1e3 * rows['eigh_62_every_core_s']:.3f} ms: "
+            f"{rows['one_thread_speedup']:.2f} times faster")
 
 
 def main():

@@ -59,6 +59,9 @@ def run_report(parts=PARTS, progress=None, workers=2):
         table.append(_row("models", "200-element beam: assemble + eigensolution",
                           1e3 * mo["fe_200_assemble_and_solve_s"], "ms",
                           "scipy.linalg.eigh alone", 1e3 * mo["eigh_200_alone_s"]))
+        table.append(_row("models", "62-DOF eigen-solve, BLAS on one thread",
+                          1e3 * mo["eigh_62_one_thread_s"], "ms", "BLAS on every core",
+                          1e3 * mo["eigh_62_every_core_s"]))
     if "search" in parts:
         se = timed("search", lambda: search.run(exhaustive_max=100_000))
         big = se["rows"][-1]
