@@ -206,7 +206,7 @@ def test_track_missing_stream_exits_2(tmp_path):
 def test_bench_report_table_and_json(capsys):
     assert main(["bench", "--only", "models", "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
-    assert [r["area"] for r in report["table"]] == ["models", "models"]
+    assert [r["area"] for r in report["table"]] == ["models"] * 3
     for r in report["table"]:
         assert r["value"] > 0 and r["baseline_value"] > 0
         assert r["ratio"] == pytest.approx(r["value"] / r["baseline_value"])
