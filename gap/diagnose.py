@@ -948,7 +948,8 @@ def _parents(effects):
 
 def _extended(nominal, effect, values):
     """A parent's ``values`` extended to ``effect``'s parameters, the further ones at their
-    lower quarter (a radius of gyration of 0.002 L: the parent's point mass)."""
+    lower quarter (a radius of gyration of 0.025 of the mass's block size: the parent's
+    point mass)."""
     box = effect.parameters_on(nominal)
     k = len(values)
     start = list(from_unit(box, [0.5] * k + [0.15] * (len(box) - k)))

@@ -24,8 +24,8 @@ from dataclasses import dataclass, replace
 from frames import KnowledgeBase
 from search.stats import Parameter
 
-__all__ = ["EFFECTS", "FAMILIES", "Effect", "effect_space", "effects_of",
-           "support_flexibility"]
+__all__ = ["EFFECTS", "FAMILIES", "STEEL_DENSITY", "Effect", "block_size", "effect_space",
+           "effects_of", "support_flexibility"]
 
 
 def _tip(beam):
@@ -191,6 +191,20 @@ def _local_loss(beam, values):
     return beam.with_segment(a, b, stiffness_factor=factor)
 
 
+STEEL_DENSITY = 7850.0  # kg/m^3: the size of a block of a given mass (rotary_mass)
+
+
+def block_size(mass):
+    """The edge (m) of a steel cube of ``mass`` (kg): what a rotary mass's radius of
+    gyration is measured in."""
+    return (mass / STEEL_DENSITY) ** (1.0 / 3.0)
+
+
+def _rotary_mass(beam, values):
+    x, m, k = values
+    return beam.with_mass(x, m, rotary_inertia=m * (k * block_size(m)) ** 2)
+
+
 def _sensor_mass(beam, values, positions):
     """Equal masses at the sensors (accelerometers and their cables)."""
     for x in positions:
@@ -236,13 +250,15 @@ EFFECTS = (
     Effect("added_mass", "mass", "", ("position (m)", "mass (kg)"),
            lambda b: [(0.0, b.length), (1e-3 * b.mass, 3.0 * b.mass)], (False, True),
            lambda b, v: b.with_mass(v[0], v[1]), located=True),
-    # a mass of some size: its rotary inertia m r^2 with the radius of gyration r fitted
-    Effect("rotary_mass", "mass", "", ("position (m)", "mass (kg)", "radius of gyration (m)"),
-           lambda b: [(0.0, b.length), (1e-3 * b.mass, 3.0 * b.mass), (1e-3 * b.length,
-                                                                       0.1 * b.length)],
-           (False, True, True),
-           lambda b, v: b.with_mass(v[0], v[1], rotary_inertia=v[1] * v[2] ** 2),
-           located=True),
+    # a mass of some size: its rotary inertia m r^2, the radius of gyration r fitted as a
+    # multiple (0.01 to 5) of the size of a steel block of that mass, (m / 7850 kg/m^3)^(1/3):
+    # a body's r is a fraction of its size (a cube's 0.41, a 20:1 rod's 2.3), so a gram
+    # cannot have a radius of gyration of 0.1 m (which, free, fitted a solid's own shape
+    # error at high modes as a 0.6 g "mass" of r = 117 mm on a control beam)
+    Effect("rotary_mass", "mass", "", ("position (m)", "mass (kg)",
+                                       "radius of gyration / block size"),
+           lambda b: [(0.0, b.length), (1e-3 * b.mass, 3.0 * b.mass), (0.01, 5.0)],
+           (False, True, True), _rotary_mass, located=True),
     # sensor mass loading: one mass per sensor, alike (1e-4 to 0.1 of the beam's mass)
     Effect("sensor_mass", "mass", "", ("mass per sensor (kg)",),
            lambda b: [(1e-4 * b.mass, 0.1 * b.mass)], (True,), _sensor_mass, sensors=True),

@@ -115,6 +115,7 @@ def test_a_mass_with_rotary_inertia_starts_from_the_point_masss_fit_and_fits_no_
     never fits the training modes worse; a tip mass with a 4 cm radius needs the radius."""
     from gap import EFFECTS
     from gap.diagnose import candidates, fit, localize, prepare
+    from gap.effects import block_size
 
     truth = Beam(length=1.0, width=0.04, height=0.04, youngs_modulus=1.003 * 70e9,
                  density=2700.0).with_mass(0.83, 0.7, rotary_inertia=0.7 * 0.04**2)
@@ -125,12 +126,29 @@ def test_a_mass_with_rotary_inertia_starts_from_the_point_masss_fit_and_fits_no_
     fits = fit(problem, candidates(problem, found), found)
     point, rotary = fits.trained["added_mass"], fits.trained["rotary_mass"]
     assert rotary.train <= point.train * (1 + 1e-9)
-    x, m, r = rotary.values
+    x, m, k = rotary.values
     assert x == pytest.approx(0.83, abs=0.05) and m == pytest.approx(0.7, rel=0.2)
+    # the radius, fitted as a multiple of a steel block's size, is the truth's 4 cm
+    assert k * block_size(m) == pytest.approx(0.04, rel=0.25)
     # and on every mode: the child's chi-square no worse than its parent's
     assert fits.full["rotary_mass"].chi2(problem.noise, problem.measured) <= \
         fits.full["added_mass"].chi2(problem.noise, problem.measured) * (1 + 1e-9)
-    print(point.values, rotary.values, point.train, rotary.train)
+
+
+def test_a_gram_has_no_radius_of_gyration_of_a_tenth_of_a_metre():
+    # a body's radius of gyration is a fraction of its size: the rotary mass's is at most
+    # 5 times a steel block's of its mass (free up to 0.1 L, it fitted a 3-D solid's own
+    # shape error at its highest modes as 0.6 g at r = 117 mm on a control beam)
+    from gap import EFFECTS
+    from gap.effects import block_size
+
+    rotary = next(e for e in EFFECTS if e.name == "rotary_mass")
+    box = rotary.parameters_on(BEAM)
+    for m in (6e-4, 0.1, 2.0):
+        beam = rotary.apply(BEAM, [0.8, m, box[2].high])
+        r = np.sqrt(beam.attachments[-1].rotary_inertia / m)
+        assert r == pytest.approx(5 * (m / 7850) ** (1 / 3)) and r == 5 * block_size(m)
+    assert 5 * block_size(6e-4) < 0.025  # 0.6 g: at most 21 mm
 
 
 @pytest.mark.parametrize("n_modes", [5, pytest.param(20, marks=pytest.mark.slow)])
