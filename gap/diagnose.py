@@ -227,7 +227,7 @@ def diagnose(nominal, measured, *, holdout=None, noise_freq=None, noise_shape=No
 
 def bending_modes(nominal, measured, offsets=None, cache=None):
     """``(measured's bending modes, the others set aside with their reasons)``, against the
-    nominal's bending modes over the measured band and past it; a DiagnosisError when no
+    nominal's bending modes over the measured band and past it; a ModalDataError when no
     mode is left."""
     if measured.shapes is None:
         return measured, []
@@ -240,11 +240,7 @@ def bending_modes(nominal, measured, offsets=None, cache=None):
         return measured, []
     if scale_mismatch(measured.frequencies_hz, [base.frequencies_hz]) is not None:
         return measured, []  # no measurement of this beam: check_nominal says so
-    kept, aside = set_aside(measured, base, offsets=offsets)
-    if kept is None:
-        raise DiagnosisError(f"{measured.source}: no mode left to diagnose: every one is "
-                             f"set aside ({'; '.join(a['reason'] for a in aside)})")
-    return kept, aside
+    return set_aside(measured, base, offsets=offsets)
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,6 @@ import numpy as np
 from gap import diagnose
 from models.beam import assemble
 from models.measured.bending import set_aside
-from models.modal import ModalDataError
 from paramid import EquationError, ParamIdError, ef, guyan
 
 from .modelid import (
@@ -30,7 +29,7 @@ from .modelid import (
 )
 
 __all__ = ["PENALTY", "Identification", "ParameterEstimate", "apriori_beam", "common_fe",
-           "errors", "identify", "parameter_only", "torsion_set_aside"]
+           "errors", "identify", "parameter_only"]
 
 PENALTY = 1e3
 # the gap diagnosis's noise under the paper's threshold objective, which knows none
@@ -260,7 +259,7 @@ def identify(measured, space="beam", *, strategy="best-first", threshold=DEFAULT
     (``set_aside``; the model-free test of :func:`models.measured.bending.set_aside`: the
     space's models differ too much in shape for the nominal's tests).
     """
-    measured, aside = torsion_set_aside(measured)
+    measured, aside = set_aside(measured)  # the file's offsets: torsion
     if objective is None:
         objective = objective_for(kind, threshold=threshold, alpha=alpha,
                                   noise_freq=noise_freq, noise_shape=noise_shape, noise=noise,
@@ -292,13 +291,3 @@ def identify(measured, space="beam", *, strategy="best-first", threshold=DEFAULT
     estimate = parameter_only(measured, beam, truth=truth, identifier=identifier)
     return Identification.of(model, gap, beam, estimate, aside)
 
-
-def torsion_set_aside(measured):
-    """``(measured's modes that do not twist the section, those set aside with their
-    reasons)``, by the sensors' ``offsets`` (:func:`models.measured.bending.set_aside`
-    without a nominal); a ModalDataError when every mode twists."""
-    kept, aside = set_aside(measured)
-    if kept is None:
-        raise ModalDataError(f"{measured.source}: no mode left to identify: every one is "
-                             f"set aside ({'; '.join(a['reason'] for a in aside)})")
-    return kept, aside

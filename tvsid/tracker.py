@@ -26,6 +26,7 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+from models.measured.bending import set_aside
 from paramid import ParamIdError
 from search.stats import ALPHA, Noise
 
@@ -39,7 +40,7 @@ from .modelid import (
     root_of,
     space_net,
 )
-from .pipeline import identify, parameter_only, torsion_set_aside
+from .pipeline import identify, parameter_only
 
 # what an epoch's record holds of its model identification (with "searched")
 RECORD_KEYS = ("model", "boundary", "added_mass", "J", "evaluations", "exact", "path",
@@ -426,7 +427,7 @@ class Tracker:
             raise ParamIdError(f"{measured.source}: tracking identifies the parameters "
                                f"each epoch and needs mode shapes at known positions")
         t0 = time.perf_counter()
-        measured, aside = torsion_set_aside(measured)  # only bending modes are tracked
+        measured, aside = set_aside(measured)  # only bending modes: torsion by the offsets
         kept, checked, checks = False, None, 0
         if self.current is not None:
             check_sensors(root_of(self.kb), measured)

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..modal import PAIRING_FREQUENCY_WEIGHT, mac
+from ..modal import PAIRING_FREQUENCY_WEIGHT, ModalDataError, mac
 
 __all__ = ["MIN_MAC", "OFF_CENTRE_RATIO", "TWIN_RATIO", "set_aside"]
 
@@ -40,7 +40,8 @@ def set_aside(measured, nominal=None, *, offsets=None):
     ``nominal``: the nominal's ModalData at the measured sensors, its bending modes over
     (at least) the measured band, or None for the first test alone; ``offsets``: each
     sensor's y across the width (m), 0 on the centreline (default ``measured.offsets``,
-    from the file).  Without shapes nothing can be told and every mode is kept.
+    from the file).  Without shapes nothing can be told and every mode is kept.  A
+    ModalDataError, naming the reasons, when every mode is set aside.
     """
     if measured.shapes is None:
         return measured, []
@@ -84,5 +85,6 @@ def set_aside(measured, nominal=None, *, offsets=None):
     out = [{"mode": j + 1, "frequency_hz": float(f[j]), "kind": kind, "reason": reason}
            for j, (kind, reason) in sorted(aside.items())]
     if not keep:
-        return None, out
+        raise ModalDataError(f"{measured.source}: no mode is left: every one is set aside ("
+                             + "; ".join(a["reason"] for a in out) + ")")
     return (measured if len(keep) == f.size else measured.select(keep)), out

@@ -12,8 +12,7 @@ import numpy as np
 
 from ..modal import ModalDataError
 
-__all__ = ["UFF_SUFFIXES", "check_complete", "node_coordinates", "node_positions", "read_sets",
-           "regular_file"]
+__all__ = ["UFF_SUFFIXES", "check_complete", "node_coordinates", "read_sets", "regular_file"]
 
 UFF_SUFFIXES = (".uff", ".unv")
 # datasets the readers use (15 and 2411 nodes, 55 modes, 58 functions) and those they may
@@ -85,11 +84,6 @@ def check_complete(path):
         raise ModalDataError(f"{path}: the file ends inside a dataset (cut short?): it holds "
                              f"{len(tags) // 2} complete datasets and the start of another")
     return len(tags) // 2
-
-
-def node_positions(sets, nodes, positions, path):
-    """x (m) of each of ``nodes`` (:func:`node_coordinates`)."""
-    return node_coordinates(sets, nodes, positions, path)[0]
 
 
 def node_coordinates(sets, nodes, positions, path):

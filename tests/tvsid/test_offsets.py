@@ -123,3 +123,26 @@ def test_gap_identify_and_track_set_the_torsional_mode_aside(frf_path, tmp_path,
                  "--json"]) == 0
     rec = json.loads(capsys.readouterr().out.splitlines()[0])
     assert [a["kind"] for a in rec["set_aside"]] == ["torsion"]
+
+
+def test_a_measurement_whose_every_mode_twists_is_refused_by_gap_identify_and_track(
+        tmp_path, capsys):
+    bending, md, _ = _modes_with_torsion()
+    twist = md.shapes[:, 3]  # every mode twists, at the bending frequencies
+    only = ModalData(bending.frequencies_hz[:2], np.column_stack([twist, -twist]), X,
+                     offsets=Y)
+    path = tmp_path / "twist.json"
+    write_json(only, path)
+    beam = tmp_path / "beam.toml"
+    beam.write_text("[beam]\n" + "".join(f"{k} = {v}\n" for k, v in PAPER_BEAM.items()))
+    for argv in (["gap", "--beam", str(beam), "--measured", str(path)],
+                 ["identify", "--measured", str(path)]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert "no mode is left: every one is set aside" in err and "twists" in err
+    stream = tmp_path / "stream"
+    stream.mkdir()
+    (stream / "e1.json").write_text(path.read_text())
+    assert main(["track", "--stream", str(stream), "--journal",
+                 str(tmp_path / "j.jsonl")]) == 2  # its one epoch fails: nothing tracked
+    assert "every one is set aside" in capsys.readouterr().err
