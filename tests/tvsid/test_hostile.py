@@ -203,11 +203,13 @@ def test_ctrl_c_on_a_local_cluster_is_one_line(files):
     import time
 
     pytest.importorskip("distributed")
-    cmd = [sys.executable, "-m", "tvsid", "gap-bench", "--cases", "4", "--workers", "1"]
+    cmd = [sys.executable, "-m", "tvsid", "gap-bench", "--cases", "400", "--workers", "1"]
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                          start_new_session=True, env=os.environ | {"TQDM_DISABLE": "1"},
                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    time.sleep(8.0)  # the cluster is up (1 s alone, 3-5 s beside a loaded test worker)
+    # the cluster is up (1 s alone, 3-5 s beside a loaded test worker); 400 cases run
+    # for minutes, so the signal never lands in the interpreter's shutdown (-2)
+    time.sleep(8.0)
     os.killpg(p.pid, signal.SIGINT)  # as a terminal does: the whole process group
     _, err = p.communicate(timeout=120)
     assert p.returncode == 130, err
