@@ -22,6 +22,7 @@ import re
 from dataclasses import dataclass, replace
 
 from frames import KnowledgeBase
+from models.beam import Attachment
 from search.stats import Parameter
 
 __all__ = ["EFFECTS", "FAMILIES", "STEEL_DENSITY", "Effect", "block_size", "effect_space",
@@ -207,9 +208,8 @@ def _rotary_mass(beam, values):
 
 def _sensor_mass(beam, values, positions):
     """Equal masses at the sensors (accelerometers and their cables)."""
-    for x in positions:
-        beam = beam.with_mass(x, values[0])
-    return beam
+    return replace(beam, attachments=beam.attachments + tuple(
+        Attachment(x, mass=values[0]) for x in positions))
 
 
 def _translation(side):

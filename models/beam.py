@@ -31,6 +31,8 @@ __all__ = [
     "FEModel",
     "Segment",
     "assemble",
+    "attachment_matrices",
+    "attachment_rows",
     "cowper_shear_coefficient",
     "elements_for",
     "fe_modal_data",
@@ -248,9 +250,13 @@ class Beam:
                 rows.append([0.0, 1.0])
         if self.axial_load > 0:
             rows.append([0.0, 1.0])
+        # the rank of the rows, exactly: a slope fixed and a deflection fixed anywhere, or
+        # deflections fixed at two distinct places, leave no rigid motion
+        slopes = [x for x in rows if x[0] == 0.0]
+        places = {x[1] for x in rows if x[0] == 1.0}
         if not rows:
             return 2
-        return 2 - int(np.linalg.matrix_rank(np.array(rows) / [1.0, self.length]))
+        return 2 - (2 if (slopes and places) or len(places) > 1 else 1)
 
     def end_attachment(self, side):
         """The springs and masses summed at one end: (kt, kr, mass, inertia)."""
@@ -411,6 +417,29 @@ def _shape_rows(nodes, x):
     return w, t
 
 
+def attachment_rows(nodes, attachments, free=None):
+    """``(attachment, n_w, n_t)`` of each of ``attachments`` on the mesh ``nodes``: the rows
+    giving w and theta at its position (:func:`_shape_rows`), over the DOFs ``free`` when
+    given, else over all of them."""
+    rows = [(a, *_shape_rows(nodes, a.position)) for a in attachments]
+    return rows if free is None else [(a, w[free], t[free]) for a, w, t in rows]
+
+
+def attachment_matrices(rows):
+    """The stiffness and mass the attachments add, ``(K_a, M_a)``, from ``rows`` of
+    ``(attachment, n_w, n_t)``: each at a node on its DOFs, or inside an element through
+    the element's Hermite shape functions, w(x) = N q and theta(x) = N' q (the rows of
+    :func:`_shape_rows`, over whichever DOFs they span)."""
+    if not rows:
+        return 0.0, 0.0
+    W = np.array([r[1] for r in rows])
+    T = np.array([r[2] for r in rows])
+    kt, kr, m, j = np.array([(a.translational, a.rotational, a.mass, a.rotary_inertia)
+                             for a, _, _ in rows]).T
+    return (W.T @ (kt[:, None] * W) + T.T @ (kr[:, None] * T),
+            W.T @ (m[:, None] * W) + T.T @ (j[:, None] * T))
+
+
 def _mesh(beam, n_elements, cache):
     """Uniform nodes plus a node at every attachment and segment boundary (read-only).
 
@@ -467,10 +496,11 @@ def _elements(beam, nodes_bytes, theory, lumped):
         sf[inside] *= s.stiffness_factor
         mf[inside] *= s.mass_factor
     # element matrices by (length, factors): a uniform mesh needs one or two
-    keys = np.round(np.column_stack([lengths / beam.length, sf, mf]), 12)
-    unique, first, which = np.unique(keys, axis=0, return_index=True, return_inverse=True)
-    which = which.ravel()
-    ke, me = np.empty((len(unique), 4, 4)), np.empty((len(unique), 4, 4))
+    keys = np.round(np.column_stack([lengths / beam.length, sf, mf]), 12).tolist()
+    group = {}
+    which = np.array([group.setdefault(tuple(k), len(group)) for k in keys], dtype=np.intp)
+    first = [keys.index(list(k)) for k in group]
+    ke, me = np.empty((len(group), 4, 4)), np.empty((len(group), 4, 4))
     for u, e in enumerate(first):  # each group's own first element, its exact values: a
         # rounded length would make the matrices a staircase in a node's position
         k, mm, kg = _element_matrices(lengths[e], beam.EI * sf[e],
@@ -543,14 +573,10 @@ def assemble(beam, n_elements=40, *, theory="euler", lumped=False, nodes=None, c
     K, M, ke, me, which = cache.get("elements", key, lambda: _elements(*key))
     K, M = K.copy(), M.copy()
     n, lengths = 2 * len(nodes), np.diff(nodes)
-    rows_of_attachments = []
-    for a in beam.attachments:
-        # at a node: on its DOFs; inside an element (explicit nodes only): through the
-        # element's Hermite shape functions, w(x) = N q and theta(x) = N' q
-        n_w, n_t = _shape_rows(nodes, a.position)
-        K += a.translational * np.outer(n_w, n_w) + a.rotational * np.outer(n_t, n_t)
-        M += a.mass * np.outer(n_w, n_w) + a.rotary_inertia * np.outer(n_t, n_t)
-        rows_of_attachments.append((a, n_w, n_t))
+    rows_of_attachments = attachment_rows(nodes, beam.attachments)
+    dK, dM = attachment_matrices(rows_of_attachments)
+    K += dK
+    M += dM
     fixed = []
     for side, i in (("left", 0), ("right", len(nodes) - 1)):
         kind = getattr(beam, side)

@@ -116,8 +116,9 @@ class ModalData:
             x = np.asarray(self.positions, dtype=float).ravel()
             if not np.all(np.isfinite(x)):
                 raise ModalDataError(f"{src}: sensor positions must be finite")
-            values, counts = np.unique(x, return_counts=True)
-            if np.any(counts > 1):
+            values, counts = (x, None) if np.all(np.diff(x) > 0) else np.unique(
+                x, return_counts=True)  # increasing: each once, no count needed
+            if counts is not None and np.any(counts > 1):
                 raise ModalDataError(f"{src}: sensor position {values[counts > 1][0]:.6g} m is "
                                      f"given {counts.max()} times; each sensor needs its own")
             object.__setattr__(self, "positions", _frozen(x))

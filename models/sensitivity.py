@@ -20,11 +20,12 @@ solves per iteration.
 from __future__ import annotations
 
 import math
+from dataclasses import fields
 
 import numpy as np
 import scipy.linalg
 
-from .beam import assemble, fe_modal_data
+from .beam import Beam, assemble, attachment_matrices, attachment_rows, fe_modal_data
 from .modal import ModalData, rayleigh_quotients
 
 __all__ = ["modal_sensitivities"]
@@ -100,10 +101,14 @@ def _derivatives(make_beam, values, bounds, logs, theory, n_elements, positions,
         if column[0] == "modal":
             dF[:, p], dS[:, :, p] = column[1], column[2]
             continue
-        fe2, back = column[1], column[2] if len(column) > 2 else None
-        if back is None:
+        back = column[2] if column[0] == "matrices" and len(column) > 2 else None
+        if column[0] == "delta":  # the matrices' difference itself
+            dK, dM = column[1] / h, column[2] / h
+        elif back is None:
+            fe2 = column[1]
             dK, dM = (fe2.K - fe.K) / h, (fe2.M - fe.M) / h
         else:  # nodes moved: K goes as a length^-3, central differences (h^2 error)
+            fe2 = column[1]
             dK, dM = (fe2.K - back.K) / (2 * h), (fe2.M - back.M) / (2 * h)
         A, B = phi.T @ dK @ phi[:, sel], phi.T @ dM @ phi[:, sel]
         G = A - B * lam_s[None, :]
@@ -121,7 +126,8 @@ def _derivatives(make_beam, values, bounds, logs, theory, n_elements, positions,
 
 
 def _column(make_beam, values, p, h, theory, n_elements, positions, fe, sel, md, cache):
-    """Parameter ``p`` moved by ``h``: ("matrices", the model on the same nodes), or -- a
+    """Parameter ``p`` moved by ``h``: ("delta", dK h, dM h) where only attachments change
+    (:func:`_attachment_delta`), ("matrices", the model on the same nodes), or -- a
     segment's end moving -- ("matrices", the models at +h and -h on these nodes with the
     nodes at its ends moved with them: the same DOFs), or -- when no node can follow (a
     segment end appears, or leaves an end of the beam) -- ("modal", dF, dS) from the modal
@@ -130,6 +136,8 @@ def _column(make_beam, values, p, h, theory, n_elements, positions, fe, sel, md,
     moved[p] += h
     beam = make_beam(list(moved))
     nodes = _following(fe.nodes, fe.beam, beam)
+    if nodes is fe.nodes and _only_attachments_differ(fe.beam, beam):
+        return "delta", *_attachment_delta(fe, beam)
     if nodes is fe.nodes:
         return "matrices", assemble(beam, theory=theory, nodes=nodes, cache=cache)
     if nodes is not None:
@@ -143,6 +151,27 @@ def _column(make_beam, values, p, h, theory, n_elements, positions, fe, sel, md,
                         positions)
     s2 = md2.shapes * np.sign(np.sum(md2.shapes * md.shapes, axis=0))
     return "modal", (md2.frequencies_hz - md.frequencies_hz) / h, (s2 - md.shapes) / h
+
+
+_BEAM_FIELDS = tuple(f.name for f in fields(Beam) if f.name != "attachments")
+
+
+def _only_attachments_differ(old, new):
+    """Whether ``new`` is ``old`` but for the values or places of as many attachments."""
+    return len(old.attachments) == len(new.attachments) and all(
+        getattr(old, name) == getattr(new, name) for name in _BEAM_FIELDS)
+
+
+def _attachment_delta(fe, beam):
+    """``(K, M)`` of ``beam``'s assembly on ``fe``'s nodes less ``fe``'s, where the two
+    differ only in attachments (:func:`_only_attachments_differ`): the changed ones'
+    contributions alone, without the elements' (which would cancel in round-off)."""
+    changed = [i for i, (a, b) in enumerate(zip(fe.beam.attachments, beam.attachments,
+                                                strict=True)) if a != b]
+    old = [fe.extra["attachments"][i] for i in changed]
+    new = attachment_rows(fe.nodes, [beam.attachments[i] for i in changed], fe.free)
+    (k_new, m_new), (k_old, m_old) = attachment_matrices(new), attachment_matrices(old)
+    return k_new - k_old, m_new - m_old
 
 
 def _ends(beam):

@@ -14,6 +14,14 @@ X = np.linspace(0, 1.2, 11)
 L = BEAM.length
 Parameter = namedtuple("Parameter", "name low high log", defaults=(False,))  # as search's
 
+
+
+def _at_sensors(beam, mass):
+    for x in X[1:]:
+        beam = beam.with_mass(x, mass)
+    return beam
+
+
 CASES = {  # make_beam, values, bounds, log flags
     "mass and its position": (lambda v: BEAM.with_mass(v[0], v[1]), [0.37 * L, 0.05],
                               [(0, L), (1e-4, 1.0)], [False, True]),
@@ -23,6 +31,11 @@ CASES = {  # make_beam, values, bounds, log flags
         lambda v: BEAM.with_segment(v[0] - 0.06, v[0] + 0.06, stiffness_factor=v[1]),
         [0.5, 0.6], [(0.1, 1.1), (0.05, 1.0)], [False, False]),
     "axial load": (lambda v: BEAM.with_axial_load(v[0]), [3.0], [(-10.0, 100.0)], [False]),
+    # many attachments, one value moving them all (sensor masses) beside a root spring
+    # that stays: the matrices' difference taken from the attachments alone
+    "masses at the sensors": (
+        lambda v: _at_sensors(BEAM.with_ends("pinned", "free").with_spring(
+            0, rotational=40.0), v[0]), [0.004], [(1e-5, 0.05)], [True]),
     "rotary inertia (Timoshenko)": (
         lambda v: BEAM.with_mass(0.8, 0.05, rotary_inertia=v[0]), [2e-4], [(1e-6, 1e-2)],
         [True]),
