@@ -287,17 +287,27 @@ class _Residuals:
             self.keep = _rows(measured.n_modes, None if ss is None else measured.shapes.shape,
                               modes)
         self._at_u = {}
+        self._relative = {}  # values -> (e_f, e_s)
         self._sens = {}  # values -> (model, derivatives thunk), or the derivatives, or None
 
     def relative(self, values):
-        """(e_f, e_s) at physical ``values``; with sensitivities, their thunk kept."""
+        """(e_f, e_s) at physical ``values``, each point computed once; with
+        sensitivities, their thunk kept."""
+        key = tuple(np.round(np.asarray(values, dtype=float), 15))
+        if key in self._relative:
+            return self._relative[key]
         self.calls += 1
         c = self.candidate
         if c.sensitivity is None or not self.parameters:
-            return residuals(self.measured, c.respond(values))
-        key = tuple(np.round(np.asarray(values, dtype=float), 15))
-        out = self._sens[key] = respond(c.sensitivity, tuple(values))
-        return residuals(self.measured, None if out is None else out[0])
+            out = residuals(self.measured, c.respond(values))
+        else:
+            got = self._sens[key] = respond(c.sensitivity, tuple(values))
+            out = residuals(self.measured, None if got is None else got[0])
+        for a in out:
+            if a is not None:
+                a.flags.writeable = False  # shared by every caller of this point
+        self._relative[key] = out
+        return out
 
     def vector(self, e_f, e_s):
         r = e_f if e_s is None else np.concatenate([e_f, e_s.ravel()])
@@ -393,7 +403,7 @@ def fit(candidate, measured, noise, *, seeds=(), modes=None, grid=True, starts=2
         c = float(res.at_u(end) @ res.at_u(end))
         if c < best_cost:
             best_cost, best_u = c, end
-    theta = from_unit(params, best_u)
+    theta = from_unit(params, np.round(best_u, 12))  # the point at_u computed
     e_f, e_s = res.relative(theta)
     size = e_f.size + (0 if e_s is None else e_s.size)
     jac = res.jacobian(theta) if jacobian else np.full((size, k), np.nan)
