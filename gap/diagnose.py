@@ -445,6 +445,9 @@ class Trained:
     beam: Beam
     train: float
     heldout: float | None = None
+    # the search.stats Fitted of that training fit (every mode's residuals at ``values``),
+    # when this problem's fit made it: judged as it is, not computed again
+    fitted: Fitted | None = field(default=None, repr=False, compare=False)
 
     @property
     def theory(self):
@@ -810,7 +813,7 @@ def _judged_fits(problem, trained, seeds, with_nominal=False):
         at_train["none"] = full["none"] = fit_candidate(
             Candidate("none", (), lambda v: md), problem.measured, problem.noise)
     for t in trained:
-        at_train[t.name] = _refit(problem, t, refit=False)
+        at_train[t.name] = t.fitted or _refit(problem, t, refit=False)
     parent = _parents([t.effects[-1] for t in trained if len(t.effects) == 1])
     for t in sorted(trained, key=lambda t: t.name in parent):
         also = []
@@ -933,7 +936,7 @@ def _train(problem, effect, seeds=(), start=None, scan=True):
     values = tuple(f.values[p.name] for p in box)
     beam = effect.apply(nominal, list(values))
     return Trained(effect.label, (effect,), values, beam,
-                   problem.gap_of(beam, effect.theory, problem.train))
+                   problem.gap_of(beam, effect.theory, problem.train), fitted=f)
 
 
 def _parents(effects):
@@ -1008,7 +1011,7 @@ def _joint(problem, pair, seeds):
     beam = pair.apply(nominal, values)
     return replace(pair, values=values, beam=beam,
                    train=problem.gap_of(beam, pair.theory, problem.train),
-                   heldout=problem.gap_of(beam, pair.theory, problem.held))
+                   heldout=problem.gap_of(beam, pair.theory, problem.held), fitted=f)
 
 
 def _extends(effect, other):
