@@ -479,12 +479,17 @@ def _nodes(L, attached, segments, n_elements):
 
 
 
+# what the element matrices depend on: every field of a Beam but its attachments and ends
+_ELEMENT_FIELDS = ("length", "width", "height", "youngs_modulus", "density", "poisson_ratio",
+                   "segments", "axial_load", "shear_coefficient")
+
+
 def _elements(beam, nodes_bytes, theory, lumped):
     """The element part of ``assemble`` (K and M over all DOFs before attachments and
     supports, and the element blocks).  Cached by ``assemble``: a fit that moves a mass or
     stiffens a spring reassembles only those (an eigen-sensitivity's matrix difference
-    costs 0.1 ms, not 0.5); ``beam`` carries no attachments and free ends, so the key is
-    what the elements depend on."""
+    costs 0.1 ms, not 0.5); keyed by :data:`_ELEMENT_FIELDS`, what the elements depend on
+    (``beam``'s attachments and ends are not read)."""
     nodes = np.frombuffer(nodes_bytes)
     n = 2 * len(nodes)
     K, M = np.zeros((n, n)), np.zeros((n, n))
@@ -568,9 +573,10 @@ def assemble(beam, n_elements=40, *, theory="euler", lumped=False, nodes=None, c
                    if min(np.min(abs(nodes - sg.start)), np.min(abs(nodes - sg.end))) > tol]
         if missing:
             raise ValueError(f"segments must start and end at nodes: {missing}")
-    key = (replace(beam, attachments=(), left="free", right="free"), nodes.tobytes(), theory,
+    key = (tuple(getattr(beam, name) for name in _ELEMENT_FIELDS), nodes.tobytes(), theory,
            lumped)
-    K, M, ke, me, which = cache.get("elements", key, lambda: _elements(*key))
+    K, M, ke, me, which = cache.get("elements", key,
+                                    lambda: _elements(beam, nodes.tobytes(), theory, lumped))
     K, M = K.copy(), M.copy()
     n, lengths = 2 * len(nodes), np.diff(nodes)
     rows_of_attachments = attachment_rows(nodes, beam.attachments)
@@ -592,8 +598,9 @@ def assemble(beam, n_elements=40, *, theory="euler", lumped=False, nodes=None, c
     # rows giving w and theta at its position)
     elements = _Pieces(ke, me, which, tuple(free), lengths.size)
     attachments = [(a, n_w[free], n_t[free]) for a, n_w, n_t in rows_of_attachments]
-    return FEModel(beam, nodes, M[np.ix_(free, free)], K[np.ix_(free, free)], free, theory,
-                   lumped, {"elements": elements, "attachments": attachments, "cache": cache})
+    return FEModel(beam, nodes, M.take(free, 0).take(free, 1), K.take(free, 0).take(free, 1),
+                   free, theory, lumped,
+                   {"elements": elements, "attachments": attachments, "cache": cache})
 
 
 def elements_for(beam, n_modes, *, at_least=1, error=1e-4, cache=None):

@@ -12,8 +12,8 @@ count or theory is a different key and is never served another's value:
 kind                key
 ==================  ==========================================================================
 ``nodes``           beam length, attachment positions, segment bounds, element count
-``elements``        the beam without attachments and with free ends, the nodes, theory,
-                    lumping
+``elements``        the beam's fields but its attachments and ends (``_ELEMENT_FIELDS`` of
+                    :mod:`models.beam`), the nodes, theory, lumping
 ``interpolation``   the nodes, the free DOFs, the positions (bytes of float64 arrays)
 ``elements_for``    the beam, the mode count, the least element count, the error bound
 ``modal``           the beam, the element count, the mode count, the positions, the theory

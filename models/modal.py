@@ -372,9 +372,7 @@ def mac(a, b):
         raise ValueError(f"MAC needs shapes at the same sensors: {a.shape[0]} vs {b.shape[0]}")
     num = abs(a.conj().T @ b) ** 2 if np.iscomplexobj(a) else (a.T @ b) ** 2
     den = np.outer(np.sum(abs(a) ** 2, axis=0), np.sum(abs(b) ** 2, axis=0))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        out = np.where(den > 0, num / np.where(den > 0, den, 1), 0.0)
-    return out.real
+    return np.divide(num.real, den, out=np.zeros(den.shape), where=den > 0)
 
 
 # the weight of a frequency misfit against a shape's in pairing modes: a factor e between

@@ -5,7 +5,7 @@ Scoring a model at trial parameters creates nothing in the user's knowledge base
 keyed by everything it depends on, so a changed beam, mesh or layout is computed afresh."""
 
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import replace
+from dataclasses import fields, replace
 
 import numpy as np
 import pytest
@@ -78,6 +78,15 @@ def test_identify_track_and_a_threaded_diagnosis_leave_the_space_as_it_was(count
     assert [c for c in counted if c[0] in spaces] == []  # no transient frame, ever
 
 
+def test_the_element_matrices_are_keyed_by_every_field_they_may_read():
+    # the elements' cache key lists the beam's fields: one added to Beam and left out of
+    # it would serve another beam's matrices
+    from models.beam import _ELEMENT_FIELDS
+
+    fields_of_beam = {f.name for f in fields(Beam)}
+    assert set(_ELEMENT_FIELDS) == fields_of_beam - {"attachments", "left", "right"}
+
+
 def test_a_changed_beam_mesh_or_layout_is_never_served_a_stale_response():
     cache = ModelCache()
     b = Beam(length=1.2, width=0.019, height=0.0048, youngs_modulus=69e9, density=2710)
@@ -86,7 +95,9 @@ def test_a_changed_beam_mesh_or_layout_is_never_served_a_stale_response():
     changed = {"stiffer": (b.with_segment(0.0, 1.2, 1.1), 30, x),
                "mass": (b.with_mass(1.2, 0.05), 30, x),
                "mass moved": (b.with_mass(1.1, 0.05), 30, x),
-               "mesh": (b, 12, x), "sensors": (b, 30, x[:-1])}
+               "mesh": (b, 12, x), "sensors": (b, 30, x[:-1]),
+               "tension": (b.with_axial_load(50.0), 30, x),
+               "density": (replace(b, density=2800.0), 30, x)}
     for what, (beam, n, at) in changed.items():
         got = cache.modal_data(beam, n, 4, at)
         fresh = fe_modal_data(assemble(beam, n, cache=ModelCache()), 4, at)
