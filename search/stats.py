@@ -166,13 +166,15 @@ def residuals(measured, model, n_modes=None):
     if model is None:  # a response that cannot be computed (a beam past buckling)
         return e_f, e_s
     shapes = _shapes_at(model, measured.positions)
-    for i, j, _ in pair(measured, model, n_modes=n):
-        e_f[i] = model.frequencies_hz[j] / f_m[i] - 1.0
-        if e_s is not None and shapes is not None:
-            phi_m = measured.shapes[:, i]
-            phi = shapes[:, j]
-            a = float(phi @ phi_m) / max(float(phi @ phi), 1e-300)
-            e_s[:, i] = (a * phi - phi_m) / np.max(np.abs(phi_m))
+    pairs = pair(measured, model, n_modes=n)
+    if not pairs:
+        return e_f, e_s
+    i, j = (np.array(k) for k in zip(*((p[0], p[1]) for p in pairs), strict=True))
+    e_f[i] = model.frequencies_hz[j] / f_m[i] - 1.0
+    if e_s is not None and shapes is not None:  # each shape scaled onto its measured one
+        phi_m, phi = measured.shapes[:, i], shapes[:, j]
+        a = np.sum(phi * phi_m, axis=0) / np.maximum(np.sum(phi * phi, axis=0), 1e-300)
+        e_s[:, i] = (a * phi - phi_m) / np.max(np.abs(phi_m), axis=0)
     return e_f, e_s
 
 
