@@ -1,6 +1,6 @@
 """``tvsid identify``: the identification as text."""
 
-__all__ = ["format_identification", "format_noise"]
+__all__ = ["format_discrepancy", "format_identification", "format_noise"]
 
 
 def _pm(value, std, unit):
@@ -29,7 +29,42 @@ def format_noise(noise):
         source = words[src["freq"]]
     else:
         source = f"frequencies {words[src['freq']]}, shapes {words[src['shape']]}"
-    return f"noise:       {', '.join(parts)} (standard deviations, {source})"
+    line = f"noise:       {', '.join(parts)} (standard deviations, {source})"
+    more = format_discrepancy(noise.get("discrepancy"))
+    return line if more is None else f"{line}\n{more}"
+
+
+# a discrepancy whose posterior median lies this close to its prior's upper bound (the
+# ratio of the two) is read as reaching it: the data ask for at least the most model error
+# the prior allows a beam theory of this kind
+AT_BOUND = 0.9
+
+
+def format_discrepancy(d):
+    """One line for an estimated model discrepancy (``noise["discrepancy"]``): the beam
+    theory's own error the residuals are judged beside, read off which candidate, and
+    a warning where it reaches its prior's upper bound; None where it was not estimated."""
+    if not d or d.get("source") != "prior" or "posterior" not in d:
+        return None
+    post, prior = d["posterior"], d["prior"]
+    parts, high = [], []
+    for key, what in (("a", "frequencies"), ("shape", "shapes")):
+        if key not in post:
+            continue
+        median, (lo, hi) = post[key]["median"], post[key]["interval_90"]
+        text = f"{what} {100 * median:.3g}% (90% {100 * lo:.3g}-{100 * hi:.3g}%)"
+        if key == "a" and d.get("per_mode"):
+            text += f" in every mode, {100 * max(d['per_mode']):.3g}% at the highest"
+        parts.append(text)
+        if median >= AT_BOUND * prior[key][1]:
+            high.append(f"{what} at {100 * prior[key][1]:.3g}%")
+    line = (f"discrepancy: {'; '.join(parts)} (the model's own error, estimated from the "
+            f"residual of {d.get('model')})")
+    if high:
+        line += (f"; at its prior's upper bound ({', '.join(high)}): the data ask for more "
+                 f"model error than such a beam theory has, so the answer may lie outside "
+                 f"the library")
+    return line
 
 
 def format_identification(out):

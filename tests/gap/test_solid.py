@@ -62,3 +62,7 @@ def test_solid_truths_are_named_by_their_effects(feature, expected, where):
             assert abs(d.location - where) < 0.05 * L
     disc = d.noise.get("discrepancy")
     assert disc is not None and disc["a"] <= 1e-2  # reported beside the noise
+    from tvsid.gapreport import format_diagnosis  # and in the text, when estimated
+
+    said = f"the residual of {disc.get('model')}" in format_diagnosis(d)
+    assert said == (disc["source"] == "prior")

@@ -105,3 +105,27 @@ def test_two_modes_plot_and_give_a_location_likelihood(files, tmp_path):
     assert out["evidence_only"] and "added_mass" in out["location_likelihood"]
     assert (tmp_path / "gap.png").exists()
     assert "Warning" not in r.stderr and "Traceback" not in r.stderr
+
+
+def test_the_report_says_when_the_model_discrepancy_reaches_its_prior_bound():
+    # a taper's modes (virtual suite, seed 0, case 5) took a discrepancy of 0.94% in every
+    # mode and 2.8% in the shapes, against bounds of 1% and 3%: the report gave the noise
+    # alone, and the answer at P 0.94 read as if beam theory had held
+    from search.noise import Discrepancy, Noise
+    from tvsid.identifyreport import format_noise
+
+    def text(a, shape):
+        d = Discrepancy((0.01, 0.04), a=a, c=0.05, shape=shape, model="stiffness_scale",
+                        interval={"a": (a, 0.9 * a, 1.05 * a), "c": (0.05, 0.02, 0.1),
+                                  "shape": (shape, 0.9 * shape, 1.05 * shape)})
+        return format_noise(Noise(2e-4, 1e-3, "file", discrepancy=d).to_dict())
+
+    at_bound = text(0.0094, 0.028)
+    assert at_bound.splitlines()[1].startswith("discrepancy: frequencies 0.94%")
+    assert "stiffness_scale" in at_bound and "upper bound (frequencies at 1%, shapes at 3%)" \
+        in at_bound and "outside the library" in at_bound
+    inside = text(0.0005, 0.004)
+    assert "discrepancy: frequencies 0.05%" in inside and "upper bound" not in inside
+    # at its floor (not estimated) nothing is said of it
+    floor = Noise(2e-4, 1e-3, "file", discrepancy=Discrepancy((0.01, 0.04))).to_dict()
+    assert "discrepancy" not in format_noise(floor)
