@@ -39,9 +39,10 @@ from scipy import stats as _st
 
 from .evidence import simplest
 
-__all__ = ["DEFAULT_PRIOR", "MODEL_PRECISION", "Discrepancy", "Noise", "NoisePrior",
-           "StatsError", "discrepancy_of", "estimate_discrepancy", "estimate_noise",
-           "known_part_test", "lack_of_fit", "noise_of", "posterior_level", "replicate_noise"]
+__all__ = ["DEFAULT_PRIOR", "DISCREPANCY_AT_BOUND", "MODEL_PRECISION", "Discrepancy", "Noise",
+           "NoisePrior", "StatsError", "discrepancy_of", "estimate_discrepancy",
+           "estimate_noise", "known_part_test", "lack_of_fit", "noise_of", "posterior_level",
+           "replicate_noise"]
 
 # the models' own numerical error in a frequency, relative, added in quadrature to every
 # frequency's noise: the 30- and 40-element FE models of the gap library and the spaces
@@ -113,6 +114,11 @@ def posterior_level(rss, dof, low, high):
     return at(0.5), at(0.05), at(0.95)
 
 
+# a discrepancy estimated at this fraction of its prior's upper bound or more is reported
+# as reaching it (every tapered solid of the virtual suite: 0.94 and 0.95 of the bounds)
+DISCREPANCY_AT_BOUND = 0.9
+
+
 @dataclass(frozen=True)
 class Discrepancy:
     """The nominal model's own discrepancy (Kennedy & O'Hagan 2001, J. R. Stat. Soc. B
@@ -164,7 +170,15 @@ class Discrepancy:
             out["model"] = self.model
             out["posterior"] = {k: {"median": v[0], "interval_90": [v[1], v[2]]}
                                 for k, v in (self.interval or {}).items()}
+            out["at_prior_bound"] = self.at_prior_bound()
         return out
+
+    def at_prior_bound(self):
+        """The parts (``"a"``, ``"shape"``) whose estimate lies within
+        :data:`DISCREPANCY_AT_BOUND` of its prior's upper bound: the data ask for at least
+        the most model error the prior allows a beam theory of this kind."""
+        bounds = {"a": (self.a, self.prior_a[1]), "shape": (self.shape, self.prior_shape[1])}
+        return [k for k, (v, high) in bounds.items() if v >= DISCREPANCY_AT_BOUND * high]
 
 
 def discrepancy_of(beam, frequencies_hz):

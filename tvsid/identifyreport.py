@@ -34,12 +34,6 @@ def format_noise(noise):
     return line if more is None else f"{line}\n{more}"
 
 
-# a discrepancy whose posterior median lies this close to its prior's upper bound (the
-# ratio of the two) is read as reaching it: the data ask for at least the most model error
-# the prior allows a beam theory of this kind
-AT_BOUND = 0.9
-
-
 def format_discrepancy(d):
     """One line for an estimated model discrepancy (``noise["discrepancy"]``): the beam
     theory's own error the residuals are judged beside, read off which candidate, and
@@ -56,7 +50,7 @@ def format_discrepancy(d):
         if key == "a" and d.get("per_mode"):
             text += f" in every mode, {100 * max(d['per_mode']):.3g}% at the highest"
         parts.append(text)
-        if median >= AT_BOUND * prior[key][1]:
+        if key in d.get("at_prior_bound", ()):
             high.append(f"{what} at {100 * prior[key][1]:.3g}%")
     line = (f"discrepancy: {'; '.join(parts)} (the model's own error, estimated from the "
             f"residual of {d.get('model')})")

@@ -120,6 +120,9 @@ def test_the_report_says_when_the_model_discrepancy_reaches_its_prior_bound():
                                   "shape": (shape, 0.9 * shape, 1.05 * shape)})
         return format_noise(Noise(2e-4, 1e-3, "file", discrepancy=d).to_dict())
 
+    d = Discrepancy((0.01, 0.04), a=0.0094, c=0.05, shape=0.028, model="stiffness_scale")
+    assert Noise(2e-4, 1e-3, "file", discrepancy=d).to_dict()["discrepancy"][
+        "at_prior_bound"] == ["a", "shape"]  # in the JSON too
     at_bound = text(0.0094, 0.028)
     assert at_bound.splitlines()[1].startswith("discrepancy: frequencies 0.94%")
     assert "stiffness_scale" in at_bound and "upper bound (frequencies at 1%, shapes at 3%)" \
