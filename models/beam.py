@@ -237,26 +237,14 @@ class Beam:
         ...  for a in ("clamped", "pinned", "sliding", "free")]
         [0, 1, 1, 2]
         """
-        rows = []
-        for kind, x in ((self.left, 0.0), (self.right, self.length)):
-            if kind in ("clamped", "pinned"):
-                rows.append([1.0, x])
-            if kind in ("clamped", "sliding"):
-                rows.append([0.0, 1.0])
-        for a in self.attachments:
-            if a.translational > 0:
-                rows.append([1.0, a.position])
-            if a.rotational > 0:
-                rows.append([0.0, 1.0])
-        if self.axial_load > 0:
-            rows.append([0.0, 1.0])
-        # the rank of the rows, exactly: a slope fixed and a deflection fixed anywhere, or
-        # deflections fixed at two distinct places, leave no rigid motion
-        slopes = [x for x in rows if x[0] == 0.0]
-        places = {x[1] for x in rows if x[0] == 1.0}
-        if not rows:
-            return 2
-        return 2 - (2 if (slopes and places) or len(places) > 1 else 1)
+        # the rigid motions are a + b x: each distinct place whose deflection is held, and
+        # any held slope, removes one of the two (a spring holds what a support does)
+        ends = ((self.left, 0.0), (self.right, self.length))
+        places = {x for kind, x in ends if kind in ("clamped", "pinned")} | {
+            a.position for a in self.attachments if a.translational > 0}
+        slope = (any(kind in ("clamped", "sliding") for kind, _ in ends)
+                 or any(a.rotational > 0 for a in self.attachments) or self.axial_load > 0)
+        return 2 - min(2, len(places) + int(slope))
 
     def end_attachment(self, side):
         """The springs and masses summed at one end: (kt, kr, mass, inertia)."""

@@ -7,7 +7,7 @@ sensor positions in m from the left end; MAC in [0, 1].
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 import scipy.linalg
@@ -205,9 +205,8 @@ class ModalData:
         def same(a, b):
             return (a is None and b is None) or (
                 a is not None and b is not None and a.shape == b.shape and np.array_equal(a, b))
-        return all(same(getattr(self, k), getattr(other, k)) for k in
-                   ("frequencies_hz", "shapes", "positions", "damping_ratios",
-                    "frequency_std", "shape_std", "offsets"))
+        return all(same(getattr(self, f.name), getattr(other, f.name))
+                   for f in fields(self) if f.name != "source")  # every array
 
     def check_layout(self, length):
         """The sensors can carry these shapes on a beam of ``length`` (m): on the beam, at
@@ -269,10 +268,7 @@ class ModalData:
         return self._with(shapes=None)
 
     def _with(self, **changes):
-        fields = {k: getattr(self, k) for k in
-                  ("frequencies_hz", "shapes", "positions", "damping_ratios", "source",
-                   "frequency_std", "shape_std", "offsets")}
-        return ModalData(**(fields | changes))
+        return ModalData(**({f.name: getattr(self, f.name) for f in fields(self)} | changes))
 
     def to_dict(self):
         """The JSON form of DESIGN.md."""

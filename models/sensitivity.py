@@ -101,14 +101,14 @@ def _derivatives(make_beam, values, bounds, logs, theory, n_elements, positions,
         if column[0] == "modal":
             dF[:, p], dS[:, :, p] = column[1], column[2]
             continue
-        back = column[2] if column[0] == "matrices" and len(column) > 2 else None
+        back = None
         if column[0] == "delta":  # the matrices' difference itself
             dK, dM = column[1] / h, column[2] / h
-        elif back is None:
+        elif len(column) == 2:
             fe2 = column[1]
             dK, dM = (fe2.K - fe.K) / h, (fe2.M - fe.M) / h
         else:  # nodes moved: K goes as a length^-3, central differences (h^2 error)
-            fe2 = column[1]
+            fe2, back = column[1], column[2]
             dK, dM = (fe2.K - back.K) / (2 * h), (fe2.M - back.M) / (2 * h)
         A, B = phi.T @ dK @ phi[:, sel], phi.T @ dM @ phi[:, sel]
         G = A - B * lam_s[None, :]
