@@ -103,8 +103,10 @@ class Beam:
     shear_coefficient: float | None = None  # None: Cowper's value for a rectangle
 
     def __post_init__(self):
-        for name in ("length", "width", "height", "youngs_modulus", "density"):
-            _check_positive(name, getattr(self, name))
+        sizes = (self.length, self.width, self.height, self.youngs_modulus, self.density)
+        if not all(type(v) in (float, int) and 0 < v < math.inf for v in sizes):
+            for name in ("length", "width", "height", "youngs_modulus", "density"):
+                _check_positive(name, getattr(self, name))
         # the section and the frequency scale sqrt(EI / m) / L^2 (rad/s) must be normal
         # floats that leave room for the squares the solvers take of omega^2 (up to a
         # thousand modes): 1e308 Pa overflowed there, a width of 4.9e-324 m divided by 0
@@ -115,7 +117,7 @@ class Beam:
                              f"{self.density:g} kg/m^3 give a section beyond what floating "
                              f"point can hold")
         try:
-            w0 = math.sqrt(self.EI / self.mass_per_length) / self.length**2
+            w0 = math.sqrt(section[2] / section[3]) / self.length**2
         except OverflowError:  # a length of 1e308 m
             w0 = 0.0
         if not 1e-60 < w0 < 1e60:
@@ -339,51 +341,62 @@ def _interpolation(nodes_bytes, free_bytes, positions_bytes):
     cols = np.stack([2 * e, 2 * e + 1, 2 * e + 2, 2 * e + 3], axis=1)
     vals = np.stack([1 - 3 * xi**2 + 2 * xi**3, h * (xi - 2 * xi**2 + xi**3),
                      3 * xi**2 - 2 * xi**3, h * (-xi**2 + xi**3)], axis=1)
-    np.put_along_axis(T, cols, vals, axis=1)
+    T[np.arange(positions.size)[:, None], cols] = vals
     T = T[:, free]
     T.flags.writeable = False
     return T
 
 
+def _pattern(a, b, c, d, e, f):
+    """A consistent mass's symmetric 4 x 4 pattern from its six distinct entries."""
+    return [[a, b, c, -d], [b, e, d, -f], [c, d, a, -b], [-d, -f, -b, e]]
+
+
+# each element matrix as coefficients of phi^0, phi^1, phi^2 (phi: the Timoshenko shear
+# parameter 12 EI / (kappa G A h^2), 0 for Euler-Bernoulli) with the h^(n_i + n_j) of its
+# rotational DOFs factored out, and with its prefactor below: Friedman & Kosmatka 1993,
+# Computers & Structures 47(3) (at phi = 0 the Euler-Bernoulli Hermite element: the
+# stiffness EI/h^3, the consistent mass m h/420 [156, 22, 54, -13; ...])
+_K = np.array([[[12, 6, -12, 6], [6, 4, -6, 2], [-12, -6, 12, -6], [6, 2, -6, 4]],
+               [[0, 0, 0, 0], [0, 1, 0, -1], [0, 0, 0, 0], [0, -1, 0, 1]],
+               np.zeros((4, 4))], dtype=float)  # x EI / ((1 + phi) h^3)
+_MT = np.array([_pattern(78, 11, 27, 6.5, 2, 1.5), _pattern(147, 19.25, 63, 15.75, 3.5, 3.5),
+                _pattern(70, 8.75, 35, 8.75, 1.75, 1.75)])  # x m h / (210 (1 + phi)^2)
+_MR = np.array([[[36, 3, -36, 3], [3, 4, -3, -1], [-36, -3, 36, -3], [3, -1, -3, 4]],
+                [[0, -15, 0, -15], [-15, 5, 15, -5], [0, 15, 0, 15], [-15, -5, 15, 5]],
+                [[0, 0, 0, 0], [0, 10, 0, 5], [0, 0, 0, 0], [0, 5, 0, 10]]],
+               dtype=float)  # x rho I / (30 (1 + phi)^2 h)
+_KG = np.array([[36, 3, -36, 3], [3, 4, -3, -1], [-36, -3, 36, -3], [3, -1, -3, 4]],
+               dtype=float)  # x 1 / (30 h): the geometric stiffness of a unit tension
+_ROTATIONS = np.array([False, True, False, True])  # the element's DOFs w1, t1, w2, t2
+
+
 def _element_matrices(h, EI, m, theory, beam, lumped):
-    """Element stiffness, mass and unit-load geometric stiffness (4 x 4)."""
+    """Element stiffness, mass and unit-load geometric stiffness, each (elements, 4, 4),
+    of elements of lengths ``h`` with bending stiffnesses ``EI`` and masses per length
+    ``m`` (arrays, one entry per element)."""
+    h, EI, m = (np.asarray(v, dtype=float) for v in (h, EI, m))
+    d = np.where(_ROTATIONS, h[:, None], 1.0)
+    scale = d[:, :, None] * d[:, None, :]  # h^(n_i + n_j)
     if theory == "euler":
-        k = EI / h**3 * np.array([[12, 6 * h, -12, 6 * h],
-                                  [6 * h, 4 * h * h, -6 * h, 2 * h * h],
-                                  [-12, -6 * h, 12, -6 * h],
-                                  [6 * h, 2 * h * h, -6 * h, 4 * h * h]])
-        mm = m * h / 420 * np.array([[156, 22 * h, 54, -13 * h],
-                                     [22 * h, 4 * h * h, 13 * h, -3 * h * h],
-                                     [54, 13 * h, 156, -22 * h],
-                                     [-13 * h, -3 * h * h, -22 * h, 4 * h * h]])
-    else:  # Timoshenko, interdependent interpolation (Friedman & Kosmatka 1993)
-        G, A = beam.shear_modulus, beam.area
+        phi, powers = 0.0, np.array([[1.0, 0.0, 0.0]])
+    else:
         factor = EI / beam.EI  # segments scale E I and, with it, the shear stiffness
-        phi = 12 * EI / (beam.kappa * G * A * factor * h * h)
-        k = EI / ((1 + phi) * h**3) * np.array([
-            [12, 6 * h, -12, 6 * h],
-            [6 * h, (4 + phi) * h * h, -6 * h, (2 - phi) * h * h],
-            [-12, -6 * h, 12, -6 * h],
-            [6 * h, (2 - phi) * h * h, -6 * h, (4 + phi) * h * h]])
-        p2 = phi * phi
-        a, b = 70 * p2 + 147 * phi + 78, (35 * p2 + 77 * phi + 44) * h / 4
-        c, d = 35 * p2 + 63 * phi + 27, (35 * p2 + 63 * phi + 26) * h / 4
-        e, f = (7 * p2 + 14 * phi + 8) * h * h / 4, (7 * p2 + 14 * phi + 6) * h * h / 4
-        mt = m * h / (210 * (1 + phi) ** 2) * np.array([[a, b, c, -d], [b, e, d, -f],
-                                                        [c, d, a, -b], [-d, -f, -b, e]])
-        rho_i = m / A * beam.second_moment  # rotary inertia per length, kg m
-        g = (3 - 15 * phi) * h
-        r, s = (10 * p2 + 5 * phi + 4) * h * h, (5 * p2 - 5 * phi - 1) * h * h
-        mr = rho_i / (30 * (1 + phi) ** 2 * h) * np.array([[36, g, -36, g], [g, r, -g, s],
-                                                           [-36, -g, 36, -g], [g, s, -g, r]])
-        mm = mt + mr
+        phi = 12 * EI / (beam.kappa * beam.shear_modulus * beam.area * factor * h * h)
+        powers = np.stack([np.ones_like(phi), phi, phi * phi], axis=1)
+
+    def matrix(coefficients, prefactor):
+        return (prefactor[:, None] * (powers @ coefficients.reshape(3, 16))).reshape(
+            -1, 4, 4) * scale
+
+    k = matrix(_K, EI / ((1 + phi) * h**3))
+    mm = matrix(_MT, m * h / (210 * (1 + phi) ** 2))
+    if theory != "euler":  # rotary inertia per length rho I = m I / A (kg m)
+        mm = mm + matrix(_MR, m / beam.area * beam.second_moment / (30 * (1 + phi) ** 2 * h))
     if lumped:  # HRZ: diagonal scaled so the translational masses sum to m h
-        diag = np.diag(mm)
-        mm = np.diag(diag * (m * h) / (diag[0] + diag[2]))
-    kg = 1 / (30 * h) * np.array([[36, 3 * h, -36, 3 * h],
-                                  [3 * h, 4 * h * h, -3 * h, -h * h],
-                                  [-36, -3 * h, 36, -3 * h],
-                                  [3 * h, -h * h, -3 * h, 4 * h * h]])
+        diag = np.diagonal(mm, axis1=1, axis2=2)
+        mm = (diag * (m * h / (diag[:, 0] + diag[:, 2]))[:, None])[:, :, None] * np.eye(4)
+    kg = (1 / (30 * h))[:, None, None] * _KG * scale
     return k, mm, kg
 
 
@@ -413,17 +426,20 @@ def attachment_rows(nodes, attachments, free=None):
     return rows if free is None else [(a, w[free], t[free]) for a, w, t in rows]
 
 
-def attachment_matrices(rows):
+def attachment_matrices(rows, signs=None):
     """The stiffness and mass the attachments add, ``(K_a, M_a)``, from ``rows`` of
     ``(attachment, n_w, n_t)``: each at a node on its DOFs, or inside an element through
     the element's Hermite shape functions, w(x) = N q and theta(x) = N' q (the rows of
-    :func:`_shape_rows`, over whichever DOFs they span)."""
+    :func:`_shape_rows`, over whichever DOFs they span).  ``signs``: +1 or -1 per row (a
+    difference of two sets of attachments)."""
     if not rows:
         return 0.0, 0.0
     W = np.array([r[1] for r in rows])
     T = np.array([r[2] for r in rows])
     kt, kr, m, j = np.array([(a.translational, a.rotational, a.mass, a.rotary_inertia)
                              for a, _, _ in rows]).T
+    if signs is not None:
+        kt, kr, m, j = (v * signs for v in (kt, kr, m, j))
     return (W.T @ (kt[:, None] * W) + T.T @ (kr[:, None] * T),
             W.T @ (m[:, None] * W) + T.T @ (j[:, None] * T))
 
@@ -444,21 +460,23 @@ def _mesh(beam, n_elements, cache):
 def _nodes(L, attached, segments, n_elements):
     """:func:`_mesh` of a beam of length ``L`` with attachments at ``attached`` and
     ``segments`` (start, end)."""
-    base = np.linspace(0.0, L, n_elements + 1)
     h = L / n_elements
+    base = np.arange(n_elements + 1) * h
+    base[-1] = L
     # an attachment within 0.3 of an element of an end (which stays) gets no node of its
     # own: it acts inside the end element through the shape functions, where a node of
     # its own would cut a sliver element; the response then also varies smoothly as the
     # attachment moves past 0.3 h, which a fit of its position needs
     inner = [x for x in attached if 0.3 * h <= x <= L - 0.3 * h or x in (0.0, L)]
-    extra = np.unique(inner + [x for s in segments for x in s])
+    extra = np.array(sorted(set(inner + [x for s in segments for x in s])), dtype=float)
     if extra.size:
         near = np.min(abs(base[:, None] - extra[None, :]), axis=1) < 0.3 * h
         near[[0, -1]] = False  # the ends stay
         base = base[~near]
-    nodes = np.unique(np.concatenate([base, extra]))
+    nodes = np.sort(np.concatenate([base, extra]))
     tol = 1e-9 * L
-    keep = np.concatenate([[True], np.diff(nodes) > tol])
+    keep = np.ones(nodes.size, bool)
+    keep[1:] = nodes[1:] - nodes[:-1] > tol  # each node once, near-duplicates too
     nodes = nodes[keep]
     for x in extra:  # snap near-duplicates onto the requested positions
         nodes[np.argmin(abs(nodes - x))] = x
@@ -481,33 +499,23 @@ def _elements(beam, nodes_bytes, theory, lumped):
     nodes = np.frombuffer(nodes_bytes)
     n = 2 * len(nodes)
     K, M = np.zeros((n, n)), np.zeros((n, n))
-    lengths = np.diff(nodes)
+    lengths = nodes[1:] - nodes[:-1]
     mids = 0.5 * (nodes[:-1] + nodes[1:])
     sf, mf = np.ones(lengths.size), np.ones(lengths.size)
     for s in beam.segments:
         inside = (mids >= s.start) & (mids <= s.end)
         sf[inside] *= s.stiffness_factor
         mf[inside] *= s.mass_factor
-    # element matrices by (length, factors): a uniform mesh needs one or two
-    keys = np.round(np.column_stack([lengths / beam.length, sf, mf]), 12).tolist()
-    group = {}
-    which = np.array([group.setdefault(tuple(k), len(group)) for k in keys], dtype=np.intp)
-    first = [keys.index(list(k)) for k in group]
-    ke, me = np.empty((len(group), 4, 4)), np.empty((len(group), 4, 4))
-    for u, e in enumerate(first):  # each group's own first element, its exact values: a
-        # rounded length would make the matrices a staircase in a node's position
-        k, mm, kg = _element_matrices(lengths[e], beam.EI * sf[e],
-                                      beam.mass_per_length * mf[e], theory, beam, lumped)
-        ke[u], me[u] = k + beam.axial_load * kg, mm
+    k, me, kg = _element_matrices(lengths, beam.EI * sf, beam.mass_per_length * mf, theory,
+                                  beam, lumped)
+    ke = k + beam.axial_load * kg
     dofs = 2 * np.arange(lengths.size)[:, None] + np.arange(4)  # (elements, 4)
-    rows = np.repeat(dofs, 4, axis=1).ravel()
-    cols = np.tile(dofs, 4).ravel()
-    flat = rows * n + cols  # scatter-add of the element blocks in one pass each
-    K += np.bincount(flat, ke[which].ravel(), minlength=n * n).reshape(n, n)
-    M += np.bincount(flat, me[which].ravel(), minlength=n * n).reshape(n, n)
-    for a in (K, M, ke, me, which):
+    flat = (dofs[:, :, None] * n + dofs[:, None, :]).ravel()  # the blocks' places in K
+    K += np.bincount(flat, ke.ravel(), minlength=n * n).reshape(n, n)
+    M += np.bincount(flat, me.ravel(), minlength=n * n).reshape(n, n)
+    for a in (K, M, ke, me):
         a.flags.writeable = False
-    return K, M, ke, me, which
+    return K, M, ke, me
 
 
 def assemble(beam, n_elements=40, *, theory="euler", lumped=False, nodes=None, cache=None):
@@ -563,10 +571,10 @@ def assemble(beam, n_elements=40, *, theory="euler", lumped=False, nodes=None, c
             raise ValueError(f"segments must start and end at nodes: {missing}")
     key = (tuple(getattr(beam, name) for name in _ELEMENT_FIELDS), nodes.tobytes(), theory,
            lumped)
-    K, M, ke, me, which = cache.get("elements", key,
+    K, M, ke, me = cache.get("elements", key,
                                     lambda: _elements(beam, nodes.tobytes(), theory, lumped))
     K, M = K.copy(), M.copy()
-    n, lengths = 2 * len(nodes), np.diff(nodes)
+    n = 2 * len(nodes)
     rows_of_attachments = attachment_rows(nodes, beam.attachments)
     dK, dM = attachment_matrices(rows_of_attachments)
     K += dK
@@ -584,7 +592,7 @@ def assemble(beam, n_elements=40, *, theory="euler", lumped=False, nodes=None, c
     # the pieces, for parametrised identification: per element (DOFs among the free ones,
     # stiffness and mass blocks with the element's own factors) and per attachment (the
     # rows giving w and theta at its position)
-    elements = _Pieces(ke, me, which, tuple(free), lengths.size)
+    elements = _Pieces(ke, me, tuple(free))
     attachments = [(a, n_w[free], n_t[free]) for a, n_w, n_t in rows_of_attachments]
     return FEModel(beam, nodes, M.take(free, 0).take(free, 1), K.take(free, 0).take(free, 1),
                    free, theory, lumped,
@@ -623,22 +631,22 @@ class _Pieces(Sequence):
     """The per-element pieces of an assembly, built when first read (a fit's thousand
     assemblies never read them)."""
 
-    def __init__(self, ke, me, which, free, n_elements):
-        self._args, self._list = (ke, me, which, free, n_elements), None
+    def __init__(self, ke, me, free):
+        self._args, self._list = (ke, me, free), None
 
     def _build(self):
         if self._list is None:
-            ke, me, which, free, n_elements = self._args
+            ke, me, free = self._args
             where = {d: i for i, d in enumerate(free)}
-            self._list = [([where.get(d) for d in range(2 * e, 2 * e + 4)], ke[which[e]],
-                           me[which[e]]) for e in range(n_elements)]
+            self._list = [([where.get(d) for d in range(2 * e, 2 * e + 4)], ke[e], me[e])
+                          for e in range(len(ke))]
         return self._list
 
     def __getitem__(self, i):
         return self._build()[i]
 
     def __len__(self):
-        return self._args[4]
+        return len(self._args[0])
 
 
 def fe_modal_data(fe, n_modes, positions, *, source=None):

@@ -93,56 +93,30 @@ class ModalData:
     offsets: np.ndarray | None = None
 
     def __post_init__(self):
+        # each check runs fast on the values a model computes (one pass each) and, where
+        # it fails, in detail to say what is wrong
         src = self.source
         f = np.asarray(self.frequencies_hz, dtype=float).ravel()
-        if f.size == 0:
-            raise ModalDataError(f"{src}: no modes (no frequencies)")
-        if not np.all(np.isfinite(f)):
-            raise ModalDataError(f"{src}: frequencies must be finite, got {f.tolist()}")
-        if np.any(f <= 0):
-            raise ModalDataError(f"{src}: frequencies must be positive (Hz), got {f.tolist()}")
-        if np.any(np.diff(f) < 0):
-            raise ModalDataError(f"{src}: frequencies must be sorted ascending, got {f.tolist()}")
-        close = np.diff(f) <= FREQUENCY_RESOLUTION * f[1:]
-        if np.any(close):
-            i = int(np.flatnonzero(close)[0])
-            same = ("have the same frequency" if f[i] == f[i + 1] else
-                    f"lie {f[i + 1] - f[i]:.3g} Hz apart, within {FREQUENCY_RESOLUTION:g} of "
-                    f"each other (one mode given twice?), at")
-            raise ModalDataError(f"{src}: modes {i + 1} and {i + 2} {same} {f[i]:.6g} Hz; a "
-                                 f"beam's modes have distinct frequencies")
+        if not (f.size and np.isfinite(f).all() and f[0] > 0
+                and (f[1:] - f[:-1] > FREQUENCY_RESOLUTION * f[1:]).all()):
+            self._bad_frequencies(f)
         object.__setattr__(self, "frequencies_hz", _frozen(f))
         if self.positions is not None:
             x = np.asarray(self.positions, dtype=float).ravel()
-            if not np.all(np.isfinite(x)):
-                raise ModalDataError(f"{src}: sensor positions must be finite")
-            values, counts = (x, None) if np.all(np.diff(x) > 0) else np.unique(
-                x, return_counts=True)  # increasing: each once, no count needed
-            if counts is not None and np.any(counts > 1):
-                raise ModalDataError(f"{src}: sensor position {values[counts > 1][0]:.6g} m is "
-                                     f"given {counts.max()} times; each sensor needs its own")
+            ordered = np.isfinite(x).all() and (x[1:] > x[:-1]).all()
+            if not ordered:
+                self._bad_positions(x)
             object.__setattr__(self, "positions", _frozen(x))
         if self.shapes is not None:
             s = np.asarray(self.shapes, dtype=float)
             if s.ndim != 2 or s.shape[1] != f.size:
-                raise ModalDataError(f"{src}: shapes must be (sensors, {f.size} modes), got "
-                                     f"shape {s.shape}")
-            if not np.all(np.isfinite(s)):
-                raise ModalDataError(f"{src}: mode shapes hold NaN or infinite values")
-            zero = np.flatnonzero(~np.any(s != 0, axis=0))
-            if zero.size:
-                raise ModalDataError(f"{src}: the shape of mode {zero[0] + 1} is zero at every "
-                                     f"sensor")
-            peak = np.max(abs(s), axis=0)
-            odd = np.flatnonzero((peak < SHAPE_RANGE[0]) | (peak > SHAPE_RANGE[1]))
-            if odd.size:
-                j = int(odd[0])
-                raise ModalDataError(f"{src}: the shape of mode {j + 1} peaks at {peak[j]:.3g}, "
-                                     f"outside {SHAPE_RANGE[0]:g}..{SHAPE_RANGE[1]:g}; a shape's "
-                                     f"scale is free, so give it near 1 (its squares "
-                                     f"overflow or underflow in the fits)")
+                raise ModalDataError(f"{self.source}: shapes must be (sensors, {f.size} "
+                                     f"modes), got shape {s.shape}")
+            peak = np.max(abs(s), axis=0) if s.size else np.zeros(f.size)  # NaN: a NaN held
+            if not ((peak >= SHAPE_RANGE[0]) & (peak <= SHAPE_RANGE[1])).all():
+                self._bad_shapes(s)
             if self.positions is not None and self.positions.size != s.shape[0]:
-                raise ModalDataError(f"{src}: {s.shape[0]} shape rows but "
+                raise ModalDataError(f"{self.source}: {s.shape[0]} shape rows but "
                                      f"{self.positions.size} positions")
             object.__setattr__(self, "shapes", _frozen(s))
         if self.damping_ratios is not None:
@@ -158,7 +132,7 @@ class ModalData:
                 raise ModalDataError(f"{src}: offsets must be one finite y (m) per sensor "
                                      f"position, got {y.tolist()}")
             object.__setattr__(self, "offsets", _frozen(y))
-        if self.positions is not None and np.any(np.diff(self.positions) < 0):
+        if self.positions is not None and not ordered:
             # sensors in any order (a roving test's files): sorted, with their shape rows
             order = np.argsort(self.positions, kind="stable")
             object.__setattr__(self, "positions", _frozen(self.positions[order]))
@@ -175,6 +149,48 @@ class ModalData:
                 raise ModalDataError(f"{src}: {name} must be {f.size} finite values > 0 (one "
                                      f"per mode), got {v.tolist()}")
             object.__setattr__(self, name, _frozen(v))
+
+    def _bad_frequencies(self, f):
+        src = self.source
+        if f.size == 0:
+            raise ModalDataError(f"{src}: no modes (no frequencies)")
+        if not np.all(np.isfinite(f)):
+            raise ModalDataError(f"{src}: frequencies must be finite, got {f.tolist()}")
+        if np.any(f <= 0):
+            raise ModalDataError(f"{src}: frequencies must be positive (Hz), got {f.tolist()}")
+        if np.any(np.diff(f) < 0):
+            raise ModalDataError(f"{src}: frequencies must be sorted ascending, got {f.tolist()}")
+        i = int(np.flatnonzero(np.diff(f) <= FREQUENCY_RESOLUTION * f[1:])[0])
+        same = ("have the same frequency" if f[i] == f[i + 1] else
+                f"lie {f[i + 1] - f[i]:.3g} Hz apart, within {FREQUENCY_RESOLUTION:g} of "
+                f"each other (one mode given twice?), at")
+        raise ModalDataError(f"{src}: modes {i + 1} and {i + 2} {same} {f[i]:.6g} Hz; a "
+                             f"beam's modes have distinct frequencies")
+
+    def _bad_positions(self, x):
+        """Refuses non-finite or repeated positions; positions in any order pass (they
+        are sorted below)."""
+        if not np.all(np.isfinite(x)):
+            raise ModalDataError(f"{self.source}: sensor positions must be finite")
+        values, counts = np.unique(x, return_counts=True)
+        if np.any(counts > 1):
+            raise ModalDataError(f"{self.source}: sensor position {values[counts > 1][0]:.6g} "
+                                 f"m is given {counts.max()} times; each sensor needs its own")
+
+    def _bad_shapes(self, s):
+        src = self.source
+        if not np.all(np.isfinite(s)):
+            raise ModalDataError(f"{src}: mode shapes hold NaN or infinite values")
+        zero = np.flatnonzero(~np.any(s != 0, axis=0))
+        if zero.size:
+            raise ModalDataError(f"{src}: the shape of mode {zero[0] + 1} is zero at every "
+                                 f"sensor")
+        peak = np.max(abs(s), axis=0)
+        j = int(np.flatnonzero((peak < SHAPE_RANGE[0]) | (peak > SHAPE_RANGE[1]))[0])
+        raise ModalDataError(f"{src}: the shape of mode {j + 1} peaks at {peak[j]:.3g}, "
+                             f"outside {SHAPE_RANGE[0]:g}..{SHAPE_RANGE[1]:g}; a shape's "
+                             f"scale is free, so give it near 1 (its squares "
+                             f"overflow or underflow in the fits)")
 
     @property
     def n_modes(self):
@@ -362,13 +378,16 @@ def mac(a, b):
     1.0
     """
     a, b = np.atleast_2d(np.asarray(a)), np.atleast_2d(np.asarray(b))
-    if not (np.isrealobj(a) and np.isrealobj(b)):  # complex modes: conjugated products
-        a, b = a.astype(complex), b.astype(complex)
     if a.shape[0] != b.shape[0]:
         raise ValueError(f"MAC needs shapes at the same sensors: {a.shape[0]} vs {b.shape[0]}")
-    num = abs(a.conj().T @ b) ** 2 if np.iscomplexobj(a) else (a.T @ b) ** 2
-    den = np.outer(np.sum(abs(a) ** 2, axis=0), np.sum(abs(b) ** 2, axis=0))
-    return np.divide(num.real, den, out=np.zeros(den.shape), where=den > 0)
+    if np.isrealobj(a) and np.isrealobj(b):
+        num = (a.T @ b) ** 2
+        den = np.einsum("ij,ij->j", a, a)[:, None] * np.einsum("ij,ij->j", b, b)[None, :]
+    else:  # complex modes: conjugated products
+        a, b = a.astype(complex), b.astype(complex)
+        num = abs(a.conj().T @ b) ** 2
+        den = np.outer(np.sum(abs(a) ** 2, axis=0), np.sum(abs(b) ** 2, axis=0))
+    return np.divide(num, den, out=np.zeros(den.shape), where=den > 0)
 
 
 # the weight of a frequency misfit against a shape's in pairing modes: a factor e between
@@ -407,9 +426,9 @@ def pair_modes(measured, model, *, min_mac=0.0, measured_hz=None, model_hz=None)
         fm = np.asarray(measured_hz, dtype=float)[:m.shape[0], None]
         fs = np.asarray(model_hz, dtype=float)[None, :m.shape[1]]
         cost = cost + PAIRING_FREQUENCY_WEIGHT * np.log(fm / fs) ** 2
-    rows, cols = linear_sum_assignment(cost)
-    return [(int(i), int(j), float(m[i, j])) for i, j in sorted(zip(rows, cols, strict=True))
-            if m[i, j] >= min_mac]
+    rows, cols = linear_sum_assignment(cost)  # rows increasing
+    return [(i, j, v) for i, j, v in zip(rows.tolist(), cols.tolist(), m[rows, cols].tolist(),
+                                          strict=True) if v >= min_mac]
 
 
 def aliased_modes(shapes, limit=ALIASED_MAC):

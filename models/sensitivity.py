@@ -101,16 +101,17 @@ def _derivatives(make_beam, values, bounds, logs, theory, n_elements, positions,
         if column[0] == "modal":
             dF[:, p], dS[:, :, p] = column[1], column[2]
             continue
-        back = None
-        if column[0] == "delta":  # the matrices' difference itself
-            dK, dM = column[1] / h, column[2] / h
+        back, near = None, phi
+        if column[0] == "delta":  # the matrices' difference itself, on the DOFs it touches
+            dofs, dK, dM = column[1], column[2] / h, column[3] / h
+            near = phi[dofs]
         elif len(column) == 2:
             fe2 = column[1]
             dK, dM = (fe2.K - fe.K) / h, (fe2.M - fe.M) / h
         else:  # nodes moved: K goes as a length^-3, central differences (h^2 error)
             fe2, back = column[1], column[2]
             dK, dM = (fe2.K - back.K) / (2 * h), (fe2.M - back.M) / (2 * h)
-        A, B = phi.T @ dK @ phi[:, sel], phi.T @ dM @ phi[:, sel]
+        A, B = near.T @ dK @ near[:, sel], near.T @ dM @ near[:, sel]
         G = A - B * lam_s[None, :]
         dlam = G[sel, cols]
         C = G / denom
@@ -126,7 +127,7 @@ def _derivatives(make_beam, values, bounds, logs, theory, n_elements, positions,
 
 
 def _column(make_beam, values, p, h, theory, n_elements, positions, fe, sel, md, cache):
-    """Parameter ``p`` moved by ``h``: ("delta", dK h, dM h) where only attachments change
+    """Parameter ``p`` moved by ``h``: ("delta", DOFs, dK h, dM h) where only attachments change
     (:func:`_attachment_delta`), ("matrices", the model on the same nodes), or -- a
     segment's end moving -- ("matrices", the models at +h and -h on these nodes with the
     nodes at its ends moved with them: the same DOFs), or -- when no node can follow (a
@@ -163,15 +164,18 @@ def _only_attachments_differ(old, new):
 
 
 def _attachment_delta(fe, beam):
-    """``(K, M)`` of ``beam``'s assembly on ``fe``'s nodes less ``fe``'s, where the two
-    differ only in attachments (:func:`_only_attachments_differ`): the changed ones'
-    contributions alone, without the elements' (which would cancel in round-off)."""
+    """``(dofs, dK, dM)``: ``beam``'s assembly on ``fe``'s nodes less ``fe``'s, on the free
+    DOFs ``dofs`` where they differ, when the two differ only in attachments
+    (:func:`_only_attachments_differ`): the changed ones' contributions alone, without the
+    elements' (which would cancel in round-off)."""
     changed = [i for i, (a, b) in enumerate(zip(fe.beam.attachments, beam.attachments,
                                                 strict=True)) if a != b]
     old = [fe.extra["attachments"][i] for i in changed]
     new = attachment_rows(fe.nodes, [beam.attachments[i] for i in changed], fe.free)
-    (k_new, m_new), (k_old, m_old) = attachment_matrices(new), attachment_matrices(old)
-    return k_new - k_old, m_new - m_old
+    dofs = np.flatnonzero(np.any([(w != 0) | (t != 0) for _, w, t in old + new], axis=0))
+    dK, dM = attachment_matrices([(a, w[dofs], t[dofs]) for a, w, t in new + old],
+                                 np.repeat([1.0, -1.0], len(changed)))
+    return dofs, dK, dM
 
 
 def _ends(beam):

@@ -40,7 +40,7 @@ def _shapes_at(model, positions):
         return None
     if model.positions is None or positions is None:
         return model.shapes
-    if model.positions.shape == positions.shape and (
+    if model.positions is positions or model.positions.shape == positions.shape and (
             np.array_equal(model.positions, positions)
             or np.allclose(model.positions, positions)):
         return model.shapes

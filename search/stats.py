@@ -173,7 +173,8 @@ def residuals(measured, model, n_modes=None):
     e_f[i] = model.frequencies_hz[j] / f_m[i] - 1.0
     if e_s is not None and shapes is not None:  # each shape scaled onto its measured one
         phi_m, phi = measured.shapes[:, i], shapes[:, j]
-        a = np.sum(phi * phi_m, axis=0) / np.maximum(np.sum(phi * phi, axis=0), 1e-300)
+        a = np.einsum("ij,ij->j", phi, phi_m) / np.maximum(np.einsum("ij,ij->j", phi, phi),
+                                                            1e-300)
         e_s[:, i] = (a * phi - phi_m) / np.max(np.abs(phi_m), axis=0)
     return e_f, e_s
 
@@ -292,15 +293,16 @@ class _Residuals:
         self._relative = {}  # values -> (e_f, e_s)
         self._sens = {}  # values -> (model, derivatives thunk), or the derivatives, or None
 
-    def relative(self, values):
+    def relative(self, values, screen=False):
         """(e_f, e_s) at physical ``values``, each point computed once; with
-        sensitivities, their thunk kept."""
+        sensitivities, their thunk kept, unless ``screen`` (a point only scored, whose
+        derivatives are computed when first asked: a lone response is half the cost)."""
         key = tuple(np.round(np.asarray(values, dtype=float), 15))
         if key in self._relative:
             return self._relative[key]
         self.calls += 1
         c = self.candidate
-        if c.sensitivity is None or not self.parameters:
+        if screen or c.sensitivity is None or not self.parameters:
             out = residuals(self.measured, c.respond(values))
         else:
             got = self._sens[key] = respond(c.sensitivity, tuple(values))
@@ -316,10 +318,11 @@ class _Residuals:
         r = r * self.w
         return r if self.keep is None else r[self.keep]
 
-    def at_u(self, u):
+    def at_u(self, u, screen=False):
         key = tuple(np.round(u, 12))
         if key not in self._at_u:
-            self._at_u[key] = self.vector(*self.relative(from_unit(self.parameters, key)))
+            self._at_u[key] = self.vector(*self.relative(from_unit(self.parameters, key),
+                                                         screen))
         return self._at_u[key]
 
     def derivatives(self, values):
@@ -328,11 +331,13 @@ class _Residuals:
         key = tuple(np.round(np.asarray(values, dtype=float), 15))
         if key not in self._sens:
             self.relative(values)
+        if key not in self._sens:  # a screened point
+            self._sens[key] = respond(self.candidate.sensitivity, tuple(values))
         got = self._sens[key]
         if got is not None and callable(got[1]):  # computed when first asked
             model, thunk = got
             got = self._sens[key] = respond(lambda: _residual_derivatives(
-                self.measured, model, *thunk())[2:])  # None: no response beside it
+                self.measured, model, *thunk()))  # None: no response beside it
         if got is None:
             return None
         de_f, de_s = got
@@ -385,8 +390,8 @@ def fit(candidate, measured, noise, *, seeds=(), modes=None, grid=True, starts=2
     if grid or not points:
         points += list(np.stack(np.meshgrid(*[[0.15, 0.5, 0.85]] * k, indexing="ij"),
                                 -1).reshape(-1, k))
-    scored = sorted(((float(res.at_u(u) @ res.at_u(u)), i, u) for i, u in enumerate(points)),
-                    key=lambda t: (t[0], t[1]))
+    scored = sorted(((float(res.at_u(u, True) @ res.at_u(u)), i, u)
+                     for i, u in enumerate(points)), key=lambda t: (t[0], t[1]))
     best_cost, _, best_u = scored[0]
     tried, ends = [], []
     for _, _, u in scored:
@@ -416,26 +421,30 @@ def fit(candidate, measured, noise, *, seeds=(), modes=None, grid=True, starts=2
 
 
 def _residual_derivatives(measured, model, dF, dS):
-    """:func:`residuals` of ``model`` and their derivatives from its modal sensitivities
-    (``dF`` (model modes, k) Hz per unit, ``dS`` (sensors, model modes, k)); the pairing
-    is held fixed.  The shape residual's scale ``a`` is differentiated too."""
-    e_f, e_s = residuals(measured, model)
+    """The derivatives of :func:`residuals` of ``model`` from its modal sensitivities
+    (``dF`` (model modes, k) Hz per unit, ``dS`` (sensors, model modes, k)), ``(de_f,
+    de_s)``; the pairing is held fixed.  The shape residual's scale ``a`` is
+    differentiated too."""
     k = dF.shape[1]
-    de_f = np.zeros((e_f.size, k))
-    de_s = None if e_s is None else np.zeros(e_s.shape + (k,))
+    de_f = np.zeros((measured.n_modes, k))
+    de_s = None if measured.shapes is None else np.zeros(measured.shapes.shape + (k,))
     shapes = _shapes_at(model, measured.positions)
-    if e_s is not None and (shapes is not model.shapes or shapes is None):
+    if de_s is not None and (shapes is not model.shapes or shapes is None):
         raise StatsError("sensitivities need the model's shapes at the measured positions")
-    f_m = measured.frequencies_hz
-    for i, j, _ in pair(measured, model, n_modes=e_f.size):
-        de_f[i] = dF[j] / f_m[i]
-        if de_s is not None:
-            phi_m, phi, dphi = measured.shapes[:, i], shapes[:, j], dS[:, j, :]
-            pp, pm = float(phi @ phi), float(phi @ phi_m)
-            a = pm / max(pp, 1e-300)
-            da = (dphi.T @ phi_m) / pp - 2 * pm * (dphi.T @ phi) / pp**2
-            de_s[:, i, :] = (np.outer(phi, da) + a * dphi) / np.max(np.abs(phi_m))
-    return e_f, e_s, de_f, de_s
+    pairs = pair(measured, model, n_modes=measured.n_modes)
+    if not pairs:
+        return de_f, de_s
+    i, j = (np.array(v) for v in zip(*((p[0], p[1]) for p in pairs), strict=True))
+    de_f[i] = dF[j] / measured.frequencies_hz[i, None]
+    if de_s is not None:  # d(a phi - phi_m) with a = phi.phi_m / phi.phi
+        phi_m, phi, dphi = measured.shapes[:, i], shapes[:, j], dS[:, j, :]
+        pp, pm = np.einsum("sp,sp->p", phi, phi), np.einsum("sp,sp->p", phi, phi_m)
+        a = pm / np.maximum(pp, 1e-300)
+        da = (np.einsum("spk,sp->pk", dphi, phi_m) / pp[:, None]
+              - 2 * (pm / pp**2)[:, None] * np.einsum("spk,sp->pk", dphi, phi))
+        de_s[:, i, :] = (phi[:, :, None] * da[None] + a[None, :, None] * dphi) / np.max(
+            np.abs(phi_m), axis=0)[None, :, None]
+    return de_f, de_s
 
 
 def _jacobian(f, theta, parameters):
