@@ -106,9 +106,10 @@ def _box(parameters):
     return lo, hi, logs
 
 
-def from_unit(parameters, u):
-    """Physical values of the point ``u`` of the unit box (each in [0, 1], clipped)."""
-    lo, hi, logs = _box(parameters)
+def from_unit(parameters, u, box=None):
+    """Physical values of the point ``u`` of the unit box (each in [0, 1], clipped);
+    ``box``: the parameters' :func:`_box`, when held."""
+    lo, hi, logs = _box(parameters) if box is None else box
     x = lo + np.clip(np.asarray(u, dtype=float), 0.0, 1.0) * (hi - lo)
     return np.where(logs, np.exp(np.where(logs, x, 0.0)), x)
 
@@ -279,6 +280,7 @@ class _Residuals:
     def __init__(self, candidate, measured, noise, modes):
         self.candidate, self.measured = candidate, measured
         self.parameters = tuple(candidate.parameters)
+        self.box = _box(self.parameters)
         self.calls = 0
         sf, ss = noise.sigmas(measured)
         w = 1.0 / sf
@@ -321,8 +323,8 @@ class _Residuals:
     def at_u(self, u, screen=False):
         key = tuple(np.round(u, 12))
         if key not in self._at_u:
-            self._at_u[key] = self.vector(*self.relative(from_unit(self.parameters, key),
-                                                         screen))
+            theta = from_unit(self.parameters, key, self.box)
+            self._at_u[key] = self.vector(*self.relative(theta, screen))
         return self._at_u[key]
 
     def derivatives(self, values):
@@ -347,11 +349,11 @@ class _Residuals:
         """The Jacobian of :meth:`at_u` (the chain rule through :func:`from_unit`)."""
         u = np.asarray(np.round(u, 12))
         self.at_u(u)
-        theta = from_unit(self.parameters, u)
+        theta = from_unit(self.parameters, u, self.box)
         d = self.derivatives(theta)
         if d is None:
             return np.zeros((self.at_u(u).size, u.size))
-        lo, hi, logs = _box(self.parameters)
+        lo, hi, logs = self.box
         cols = d * ((hi - lo) * np.where(logs, theta, 1.0))[None, :] * self.w[:, None]
         return cols if self.keep is None else cols[self.keep]
 
