@@ -400,21 +400,30 @@ def _element_matrices(h, EI, m, theory, beam, lumped):
     return k, mm, kg
 
 
-def _shape_rows(nodes, x):
-    """Rows (over all 2 * n_nodes DOFs) giving w(x) and theta(x) from the nodal DOFs."""
-    n = 2 * len(nodes)
-    w, t = np.zeros(n), np.zeros(n)
+def _place(nodes, x):
+    """Where the position ``x`` acts on the mesh ``nodes``: ``(d, w, t)``, the first of the
+    four DOFs (w1, t1, w2, t2) of the element it lies in and the coefficients giving w(x)
+    and theta(x) from them (the element's Hermite shape functions and their slopes); at a
+    node (within 1e-9 of the length), that node's own DOFs alone."""
     i = int(np.argmin(abs(nodes - x)))
     if abs(nodes[i] - x) <= 1e-9 * (nodes[-1] - nodes[0]):  # on a node
-        w[2 * i], t[2 * i + 1] = 1.0, 1.0
-        return w, t
+        if i < len(nodes) - 1:
+            return 2 * i, (1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0)
+        return 2 * i - 2, (0.0, 0.0, 1.0, 0.0), (0.0, 0.0, 0.0, 1.0)
     e = int(np.clip(np.searchsorted(nodes, x) - 1, 0, len(nodes) - 2))
-    h = nodes[e + 1] - nodes[e]
-    xi = (x - nodes[e]) / h
-    w[2 * e:2 * e + 4] = [1 - 3 * xi**2 + 2 * xi**3, h * (xi - 2 * xi**2 + xi**3),
-                          3 * xi**2 - 2 * xi**3, h * (-xi**2 + xi**3)]
-    t[2 * e:2 * e + 4] = [(-6 * xi + 6 * xi**2) / h, 1 - 4 * xi + 3 * xi**2,
-                          (6 * xi - 6 * xi**2) / h, -2 * xi + 3 * xi**2]
+    h = float(nodes[e + 1] - nodes[e])
+    xi = float(x - nodes[e]) / h
+    return 2 * e, (1 - 3 * xi**2 + 2 * xi**3, h * (xi - 2 * xi**2 + xi**3),
+                   3 * xi**2 - 2 * xi**3, h * (-xi**2 + xi**3)), \
+        ((-6 * xi + 6 * xi**2) / h, 1 - 4 * xi + 3 * xi**2, (6 * xi - 6 * xi**2) / h,
+         -2 * xi + 3 * xi**2)
+
+
+def _shape_rows(nodes, x):
+    """Rows (over all 2 * n_nodes DOFs) giving w(x) and theta(x) from the nodal DOFs."""
+    d, w4, t4 = _place(nodes, x)
+    w, t = np.zeros(2 * len(nodes)), np.zeros(2 * len(nodes))
+    w[d:d + 4], t[d:d + 4] = w4, t4
     return w, t
 
 
@@ -426,6 +435,14 @@ def attachment_rows(nodes, attachments, free=None):
     return rows if free is None else [(a, w[free], t[free]) for a, w, t in rows]
 
 
+def _attachment_block(a, w, t, sign=1.0):
+    """The stiffness and mass attachment ``a`` adds on the DOFs of the rows ``w`` and
+    ``t`` (w(x) = w q, theta(x) = t q): its springs and its masses on each."""
+    ww, tt = np.outer(w, w), np.outer(t, t)
+    return (sign * (a.translational * ww + a.rotational * tt),
+            sign * (a.mass * ww + a.rotary_inertia * tt))
+
+
 def attachment_matrices(rows, signs=None):
     """The stiffness and mass the attachments add, ``(K_a, M_a)``, from ``rows`` of
     ``(attachment, n_w, n_t)``: each at a node on its DOFs, or inside an element through
@@ -434,14 +451,35 @@ def attachment_matrices(rows, signs=None):
     difference of two sets of attachments)."""
     if not rows:
         return 0.0, 0.0
-    W = np.array([r[1] for r in rows])
-    T = np.array([r[2] for r in rows])
-    kt, kr, m, j = np.array([(a.translational, a.rotational, a.mass, a.rotary_inertia)
-                             for a, _, _ in rows]).T
-    if signs is not None:
-        kt, kr, m, j = (v * signs for v in (kt, kr, m, j))
-    return (W.T @ (kt[:, None] * W) + T.T @ (kr[:, None] * T),
-            W.T @ (m[:, None] * W) + T.T @ (j[:, None] * T))
+    blocks = [_attachment_block(a, w, t, 1.0 if signs is None else signs[i])
+              for i, (a, w, t) in enumerate(rows)]
+    return sum(k for k, _ in blocks), sum(m for _, m in blocks)
+
+
+def _add_attachments(K, M, nodes, attachments):
+    """``K`` and ``M`` (over all DOFs) with the ``attachments`` added, each on the four DOFs
+    of the element it acts in (:func:`_place`)."""
+    for a in attachments:
+        d, w, t = _place(nodes, a.position)
+        k, m = _attachment_block(a, w, t)
+        K[d:d + 4, d:d + 4] += k
+        M[d:d + 4, d:d + 4] += m
+
+
+class _Rows(Sequence):
+    """:func:`attachment_rows` over the free DOFs, built when first read (a fit's thousand
+    assemblies never read them)."""
+
+    def __init__(self, nodes, attachments, free):
+        self._args, self._list = (nodes, attachments, free), None
+
+    def __getitem__(self, i):
+        if self._list is None:
+            self._list = attachment_rows(*self._args)
+        return self._list[i]
+
+    def __len__(self):
+        return len(self._args[1])
 
 
 def _mesh(beam, n_elements, cache):
@@ -575,10 +613,7 @@ def assemble(beam, n_elements=40, *, theory="euler", lumped=False, nodes=None, c
                                     lambda: _elements(beam, nodes.tobytes(), theory, lumped))
     K, M = K.copy(), M.copy()
     n = 2 * len(nodes)
-    rows_of_attachments = attachment_rows(nodes, beam.attachments)
-    dK, dM = attachment_matrices(rows_of_attachments)
-    K += dK
-    M += dM
+    _add_attachments(K, M, nodes, beam.attachments)
     fixed = []
     for side, i in (("left", 0), ("right", len(nodes) - 1)):
         kind = getattr(beam, side)
@@ -593,7 +628,7 @@ def assemble(beam, n_elements=40, *, theory="euler", lumped=False, nodes=None, c
     # stiffness and mass blocks with the element's own factors) and per attachment (the
     # rows giving w and theta at its position)
     elements = _Pieces(ke, me, tuple(free))
-    attachments = [(a, n_w[free], n_t[free]) for a, n_w, n_t in rows_of_attachments]
+    attachments = _Rows(nodes, beam.attachments, free)
     return FEModel(beam, nodes, M.take(free, 0).take(free, 1), K.take(free, 0).take(free, 1),
                    free, theory, lumped,
                    {"elements": elements, "attachments": attachments, "cache": cache})
