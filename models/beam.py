@@ -31,7 +31,7 @@ __all__ = [
     "FEModel",
     "Segment",
     "assemble",
-    "attachment_matrices",
+    "attachment_blocks",
     "attachment_rows",
     "cowper_shear_coefficient",
     "elements_for",
@@ -401,27 +401,30 @@ def _element_matrices(h, EI, m, theory, beam, lumped):
 
 
 def _place(nodes, x):
-    """Where the position ``x`` acts on the mesh ``nodes``: ``(d, w, t)``, the first of the
-    four DOFs (w1, t1, w2, t2) of the element it lies in and the coefficients giving w(x)
-    and theta(x) from them (the element's Hermite shape functions and their slopes); at a
-    node (within 1e-9 of the length), that node's own DOFs alone."""
-    i = int(np.argmin(abs(nodes - x)))
+    """Where the position ``x`` acts on the mesh ``nodes``: ``(d, w, t, node)``, the first
+    of the four DOFs (w1, t1, w2, t2) of the element it lies in and the coefficients
+    giving w(x) and theta(x) from them (the element's Hermite shape functions and their
+    slopes); at a node (within 1e-9 of the length), that node's own DOFs alone, and
+    ``node`` its index (else None)."""
+    n = len(nodes)
+    j = int(np.searchsorted(nodes, x))
+    i = j - 1 if j == n or (j > 0 and x - nodes[j - 1] <= nodes[j] - x) else j  # nearest
     if abs(nodes[i] - x) <= 1e-9 * (nodes[-1] - nodes[0]):  # on a node
-        if i < len(nodes) - 1:
-            return 2 * i, (1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0)
-        return 2 * i - 2, (0.0, 0.0, 1.0, 0.0), (0.0, 0.0, 0.0, 1.0)
-    e = int(np.clip(np.searchsorted(nodes, x) - 1, 0, len(nodes) - 2))
+        if i < n - 1:
+            return 2 * i, (1.0, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0, 0.0), i
+        return 2 * i - 2, (0.0, 0.0, 1.0, 0.0), (0.0, 0.0, 0.0, 1.0), i
+    e = min(max(j - 1, 0), n - 2)
     h = float(nodes[e + 1] - nodes[e])
     xi = float(x - nodes[e]) / h
     return 2 * e, (1 - 3 * xi**2 + 2 * xi**3, h * (xi - 2 * xi**2 + xi**3),
                    3 * xi**2 - 2 * xi**3, h * (-xi**2 + xi**3)), \
         ((-6 * xi + 6 * xi**2) / h, 1 - 4 * xi + 3 * xi**2, (6 * xi - 6 * xi**2) / h,
-         -2 * xi + 3 * xi**2)
+         -2 * xi + 3 * xi**2), None
 
 
 def _shape_rows(nodes, x):
     """Rows (over all 2 * n_nodes DOFs) giving w(x) and theta(x) from the nodal DOFs."""
-    d, w4, t4 = _place(nodes, x)
+    d, w4, t4, _ = _place(nodes, x)
     w, t = np.zeros(2 * len(nodes)), np.zeros(2 * len(nodes))
     w[d:d + 4], t[d:d + 4] = w4, t4
     return w, t
@@ -435,35 +438,43 @@ def attachment_rows(nodes, attachments, free=None):
     return rows if free is None else [(a, w[free], t[free]) for a, w, t in rows]
 
 
-def _attachment_block(a, w, t, sign=1.0):
+def _attachment_block(a, w, t):
     """The stiffness and mass attachment ``a`` adds on the DOFs of the rows ``w`` and
     ``t`` (w(x) = w q, theta(x) = t q): its springs and its masses on each."""
     ww, tt = np.outer(w, w), np.outer(t, t)
-    return (sign * (a.translational * ww + a.rotational * tt),
-            sign * (a.mass * ww + a.rotary_inertia * tt))
+    return a.translational * ww + a.rotational * tt, a.mass * ww + a.rotary_inertia * tt
 
 
-def attachment_matrices(rows, signs=None):
-    """The stiffness and mass the attachments add, ``(K_a, M_a)``, from ``rows`` of
-    ``(attachment, n_w, n_t)``: each at a node on its DOFs, or inside an element through
-    the element's Hermite shape functions, w(x) = N q and theta(x) = N' q (the rows of
-    :func:`_shape_rows`, over whichever DOFs they span).  ``signs``: +1 or -1 per row (a
-    difference of two sets of attachments)."""
-    if not rows:
-        return 0.0, 0.0
-    blocks = [_attachment_block(a, w, t, 1.0 if signs is None else signs[i])
-              for i, (a, w, t) in enumerate(rows)]
-    return sum(k for k, _ in blocks), sum(m for _, m in blocks)
+def attachment_blocks(nodes, attachments, signs):
+    """``(dofs, K_a, M_a)``: the stiffness and mass the ``attachments`` add, each times its
+    ``signs`` entry (+1 or -1: a difference of two sets), on the DOFs ``dofs`` (of all the
+    mesh's, increasing) that they touch, the four of the element each acts in
+    (:func:`_place`)."""
+    places = [_place(nodes, a.position) for a in attachments]
+    dofs = np.unique([p[0] + k for p in places for k in range(4)])
+    K, M = np.zeros((dofs.size, dofs.size)), np.zeros((dofs.size, dofs.size))
+    _add_attachments(K, M, attachments, places, signs, dofs)
+    return dofs, K, M
 
 
-def _add_attachments(K, M, nodes, attachments):
-    """``K`` and ``M`` (over all DOFs) with the ``attachments`` added, each on the four DOFs
-    of the element it acts in (:func:`_place`)."""
-    for a in attachments:
-        d, w, t = _place(nodes, a.position)
+def _add_attachments(K, M, attachments, places, signs=None, dofs=None):
+    """``K`` and ``M`` with the ``attachments`` added (each times its ``signs`` entry), each
+    at its place (:func:`_place`): on the four DOFs of the element it acts in, or on its
+    node's own two; the rows and columns of ``K`` and ``M`` are the mesh's DOFs, or
+    ``dofs`` of them."""
+    for n, (a, (d, w, t, node)) in enumerate(zip(attachments, places, strict=True)):
+        sign = 1.0 if signs is None else signs[n]
+        at = d if dofs is None else int(np.searchsorted(dofs, d))  # four consecutive DOFs
+        if node is not None:  # on its node's own DOFs, w and theta
+            i = at + 2 * node - d
+            K[i, i] += sign * a.translational
+            K[i + 1, i + 1] += sign * a.rotational
+            M[i, i] += sign * a.mass
+            M[i + 1, i + 1] += sign * a.rotary_inertia
+            continue
         k, m = _attachment_block(a, w, t)
-        K[d:d + 4, d:d + 4] += k
-        M[d:d + 4, d:d + 4] += m
+        K[at:at + 4, at:at + 4] += sign * k
+        M[at:at + 4, at:at + 4] += sign * m
 
 
 class _Rows(Sequence):
@@ -613,7 +624,8 @@ def assemble(beam, n_elements=40, *, theory="euler", lumped=False, nodes=None, c
                                     lambda: _elements(beam, nodes.tobytes(), theory, lumped))
     K, M = K.copy(), M.copy()
     n = 2 * len(nodes)
-    _add_attachments(K, M, nodes, beam.attachments)
+    _add_attachments(K, M, beam.attachments, [_place(nodes, a.position)
+                                              for a in beam.attachments])
     fixed = []
     for side, i in (("left", 0), ("right", len(nodes) - 1)):
         kind = getattr(beam, side)

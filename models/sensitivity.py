@@ -25,7 +25,7 @@ from dataclasses import fields
 import numpy as np
 import scipy.linalg
 
-from .beam import Beam, assemble, attachment_matrices, attachment_rows, fe_modal_data
+from .beam import Beam, assemble, attachment_blocks, fe_modal_data
 from .modal import ModalData, rayleigh_quotients
 
 __all__ = ["modal_sensitivities"]
@@ -170,12 +170,13 @@ def _attachment_delta(fe, beam):
     elements' (which would cancel in round-off)."""
     changed = [i for i, (a, b) in enumerate(zip(fe.beam.attachments, beam.attachments,
                                                 strict=True)) if a != b]
-    old = [fe.extra["attachments"][i] for i in changed]
-    new = attachment_rows(fe.nodes, [beam.attachments[i] for i in changed], fe.free)
-    dofs = np.flatnonzero(np.any([(w != 0) | (t != 0) for _, w, t in old + new], axis=0))
-    dK, dM = attachment_matrices([(a, w[dofs], t[dofs]) for a, w, t in new + old],
-                                 np.repeat([1.0, -1.0], len(changed)))
-    return dofs, dK, dM
+    dofs, dK, dM = attachment_blocks(
+        fe.nodes, [beam.attachments[i] for i in changed] + [fe.beam.attachments[i]
+                                                            for i in changed],
+        [1.0] * len(changed) + [-1.0] * len(changed))
+    at = np.minimum(np.searchsorted(fe.free, dofs), len(fe.free) - 1)
+    free = fe.free[at] == dofs  # a constrained DOF's entries act on nothing
+    return at[free], dK[np.ix_(free, free)], dM[np.ix_(free, free)]
 
 
 def _ends(beam):
