@@ -34,8 +34,10 @@ __all__ = [
     "attachment_blocks",
     "attachment_rows",
     "cowper_shear_coefficient",
+    "element_blocks",
     "elements_for",
     "fe_modal_data",
+    "interpolation_matrix",
 ]
 
 END_CONDITIONS = ("clamped", "pinned", "free", "sliding")
@@ -304,10 +306,8 @@ class FEModel:
         if positions.size and (positions.min() < -tol or positions.max() > self.beam.length
                                + tol):
             raise ValueError(f"positions must lie on the beam [0, {self.beam.length}] m")
-        key = (np.asarray(self.nodes, dtype=float).tobytes(),
-               np.asarray(self.free, dtype=np.intp).tobytes(), positions.tobytes())
-        return self.extra.get("cache", SHARED).get("interpolation", key,
-                                                   lambda: _interpolation(*key))
+        return interpolation_matrix(self.nodes, self.free, positions,
+                                    self.extra.get("cache", SHARED))
 
     def element_matrix(self, e, which="K"):
         """Element ``e``'s stiffness (``"K"``) or mass (``"M"``) block in the free DOFs."""
@@ -329,6 +329,15 @@ class FEModel:
         if not hit.size:
             raise ValueError(f"the {kind} DOF at {position} m is constrained")
         return int(hit[0])
+
+
+def interpolation_matrix(nodes, free, positions, cache=None):
+    """Matrix T (n_positions, n_free) with w(x) = T @ q on the mesh ``nodes`` over its
+    DOFs ``free`` (Hermite cubic shape functions; read-only, kept in ``cache``)."""
+    key = (np.asarray(nodes, dtype=float).tobytes(), np.asarray(free, dtype=np.intp).tobytes(),
+           np.asarray(positions, dtype=float).tobytes())
+    return (SHARED if cache is None else cache).get("interpolation", key,
+                                                    lambda: _interpolation(*key))
 
 
 def _interpolation(nodes_bytes, free_bytes, positions_bytes):
@@ -539,6 +548,24 @@ _ELEMENT_FIELDS = ("length", "width", "height", "youngs_modulus", "density", "po
                    "segments", "axial_load", "shear_coefficient")
 
 
+def element_blocks(beam, nodes, elements=slice(None), *, theory="euler", lumped=False):
+    """The stiffness (the axial load's geometric stiffness included) and mass blocks,
+    each (elements, 4, 4) over the DOFs w1, t1, w2, t2, of ``elements`` (indices, default
+    all) of ``beam`` on the mesh ``nodes``: each element's length, and its bending
+    stiffness and mass per length times the factors of the segments its mid-point lies
+    in."""
+    lengths = (nodes[1:] - nodes[:-1])[elements]
+    mids = (0.5 * (nodes[:-1] + nodes[1:]))[elements]
+    sf, mf = np.ones(lengths.size), np.ones(lengths.size)
+    for s in beam.segments:
+        inside = (mids >= s.start) & (mids <= s.end)
+        sf[inside] *= s.stiffness_factor
+        mf[inside] *= s.mass_factor
+    k, me, kg = _element_matrices(lengths, beam.EI * sf, beam.mass_per_length * mf, theory,
+                                  beam, lumped)
+    return k + beam.axial_load * kg, me
+
+
 def _elements(beam, nodes_bytes, theory, lumped):
     """The element part of ``assemble`` (K and M over all DOFs before attachments and
     supports, and the element blocks).  Cached by ``assemble``: a fit that moves a mass or
@@ -548,16 +575,8 @@ def _elements(beam, nodes_bytes, theory, lumped):
     nodes = np.frombuffer(nodes_bytes)
     n = 2 * len(nodes)
     K, M = np.zeros((n, n)), np.zeros((n, n))
+    ke, me = element_blocks(beam, nodes, theory=theory, lumped=lumped)
     lengths = nodes[1:] - nodes[:-1]
-    mids = 0.5 * (nodes[:-1] + nodes[1:])
-    sf, mf = np.ones(lengths.size), np.ones(lengths.size)
-    for s in beam.segments:
-        inside = (mids >= s.start) & (mids <= s.end)
-        sf[inside] *= s.stiffness_factor
-        mf[inside] *= s.mass_factor
-    k, me, kg = _element_matrices(lengths, beam.EI * sf, beam.mass_per_length * mf, theory,
-                                  beam, lumped)
-    ke = k + beam.axial_load * kg
     dofs = 2 * np.arange(lengths.size)[:, None] + np.arange(4)  # (elements, 4)
     flat = (dofs[:, :, None] * n + dofs[:, None, :]).ravel()  # the blocks' places in K
     K += np.bincount(flat, ke.ravel(), minlength=n * n).reshape(n, n)

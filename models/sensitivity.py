@@ -25,7 +25,15 @@ from dataclasses import fields
 import numpy as np
 import scipy.linalg
 
-from .beam import Beam, assemble, attachment_blocks, fe_modal_data
+from .beam import (
+    Beam,
+    _place,
+    assemble,
+    attachment_blocks,
+    element_blocks,
+    fe_modal_data,
+    interpolation_matrix,
+)
 from .modal import ModalData, rayleigh_quotients
 
 __all__ = ["modal_sensitivities"]
@@ -101,24 +109,15 @@ def _derivatives(make_beam, values, bounds, logs, theory, n_elements, positions,
         if column[0] == "modal":
             dF[:, p], dS[:, :, p] = column[1], column[2]
             continue
-        back, near = None, phi
-        if column[0] == "delta":  # the matrices' difference itself, on the DOFs it touches
-            dofs, dK, dM = column[1], column[2] / h, column[3] / h
-            near = phi[dofs]
-        elif len(column) == 2:
-            fe2 = column[1]
-            dK, dM = (fe2.K - fe.K) / h, (fe2.M - fe.M) / h
-        else:  # nodes moved: K goes as a length^-3, central differences (h^2 error)
-            fe2, back = column[1], column[2]
-            dK, dM = (fe2.K - back.K) / (2 * h), (fe2.M - back.M) / (2 * h)
+        _, dofs, dK, dM, dT = column  # d/dp of K, M on the free DOFs ``dofs`` (None: all)
+        near = phi if dofs is None else phi[dofs]
         A, B = near.T @ dK @ near[:, sel], near.T @ dM @ near[:, sel]
         G = A - B * lam_s[None, :]
         dlam = G[sel, cols]
         C = G / denom
         C[sel, cols] = -0.5 * B[sel, cols]
         dU = T @ (phi @ C)
-        if back is not None:  # nodes that follow a segment's end: T moves too
-            dT = (fe2.interpolation(positions) - back.interpolation(positions)) / (2 * h)
+        if dT is not None:  # nodes that follow a segment's end: T moves too
             dU = dU + dT @ phi[:, sel]
         dF[:, p] = dlam / (8 * math.pi**2 * np.maximum(md.frequencies_hz, 1e-300))
         dc = dU[peak_at, cols]
@@ -127,34 +126,89 @@ def _derivatives(make_beam, values, bounds, logs, theory, n_elements, positions,
 
 
 def _column(make_beam, values, p, h, theory, n_elements, positions, fe, sel, md, cache):
-    """Parameter ``p`` moved by ``h``: ("delta", DOFs, dK h, dM h) where only attachments change
-    (:func:`_attachment_delta`), ("matrices", the model on the same nodes), or -- a
-    segment's end moving -- ("matrices", the models at +h and -h on these nodes with the
-    nodes at its ends moved with them: the same DOFs), or -- when no node can follow (a
-    segment end appears, or leaves an end of the beam) -- ("modal", dF, dS) from the modal
-    data's difference."""
+    """The derivatives in parameter ``p`` (a step ``h``): ("matrices", dofs, dK, dM, dT),
+    d/dp of K and M on the free DOFs ``dofs`` (None: all of them) and of the sensors'
+    interpolation T (None: unmoved), or -- when no node can follow (a segment end appears,
+    or leaves an end of the beam) -- ("modal", dF, dS) from the modal data's difference.
+    Where only attachments change, from theirs alone (:func:`_attachment_delta`); where a
+    segment's end moves, on these nodes with the node at that end moved with it (the same
+    DOFs), by central differences of the elements beside the moved nodes
+    (:func:`_moved_delta`: K goes as a length^-3, and a one-sided difference's h error,
+    cancelling in the modes' projections, is 1% of a frequency's derivative)."""
     moved = values.copy()
     moved[p] += h
     beam = make_beam(list(moved))
     nodes = _following(fe.nodes, fe.beam, beam)
     if nodes is fe.nodes and _only_attachments_differ(fe.beam, beam):
-        return "delta", *_attachment_delta(fe, beam)
+        dofs, dK, dM = _attachment_delta(fe, beam)
+        return "matrices", dofs, dK / h, dM / h, None
     if nodes is fe.nodes:
-        return "matrices", assemble(beam, theory=theory, nodes=nodes, cache=cache)
+        fe2 = assemble(beam, theory=theory, nodes=nodes, cache=cache)
+        return "matrices", None, (fe2.K - fe.K) / h, (fe2.M - fe.M) / h, None
     if nodes is not None:
         moved[p] -= 2 * h
         before = make_beam(list(moved))
         nodes_before = _following(fe.nodes, fe.beam, before)
         if nodes_before is not None and nodes_before is not fe.nodes:
-            return ("matrices", assemble(beam, theory=theory, nodes=nodes, cache=cache),
-                    assemble(before, theory=theory, nodes=nodes_before, cache=cache))
+            return _moved_delta(fe, (beam, nodes), (before, nodes_before), 2 * h, positions,
+                                theory, cache)
     md2 = fe_modal_data(assemble(beam, n_elements, theory=theory, cache=cache), sel.size,
                         positions)
     s2 = md2.shapes * np.sign(np.sum(md2.shapes * md.shapes, axis=0))
     return "modal", (md2.frequencies_hz - md.frequencies_hz) / h, (s2 - md.shapes) / h
 
 
+def _moved_delta(fe, after, before, step, positions, theory, cache):
+    """("matrices", dofs, dK, dM, dT): the central difference over ``step`` of the models
+    ``after`` and ``before`` ((Beam, nodes) each: ``fe``'s beam with a segment's end moved,
+    and its nodes following it), from the elements beside the moved nodes and the
+    attachments whose place moved with them; the whole assemblies' difference when the
+    two differ in more (a segment's factor, a field of the beam)."""
+    (b1, n1), (b0, n0) = after, before
+    same = all(getattr(b1, f) == getattr(b0, f) == getattr(fe.beam, f)
+               for f in _FIELDS_BUT_PARTS)
+    factors = [[(s.stiffness_factor, s.mass_factor) for s in b.segments]
+               for b in (b1, b0, fe.beam)]
+    if not same or factors[0] != factors[1] or factors[0] != factors[2] or len(
+            b1.attachments) != len(b0.attachments):
+        fe1 = assemble(b1, theory=theory, nodes=n1, cache=cache)
+        fe0 = assemble(b0, theory=theory, nodes=n0, cache=cache)
+        return ("matrices", None, (fe1.K - fe0.K) / step, (fe1.M - fe0.M) / step,
+                (fe1.interpolation(positions) - fe0.interpolation(positions)) / step)
+    at = np.flatnonzero((n1 != fe.nodes) | (n0 != fe.nodes))
+    elements = np.unique(np.clip(np.concatenate([at - 1, at]), 0, len(fe.nodes) - 2))
+    (k1, m1), (k0, m0) = (element_blocks(b, n, elements, theory=theory) for b, n in
+                          ((b1, n1), (b0, n0)))
+    dofs = 2 * elements[:, None] + np.arange(4)
+    # the attachments whose place on the mesh moved (inside an element beside a moved node)
+    moving = [i for i, (a1, a0) in enumerate(zip(b1.attachments, b0.attachments, strict=True))
+              if a1 != a0 or _place(n1, a1.position) != _place(n0, a0.position)]
+    parts = []
+    if moving:
+        for b, n, sign in ((b1, n1, 1.0), (b0, n0, -1.0)):
+            parts.append(attachment_blocks(n, [b.attachments[i] for i in moving],
+                                           [sign] * len(moving)))
+    union = np.unique(np.concatenate([dofs.ravel(), *(d for d, _, _ in parts)]))
+    dK, dM = np.zeros((union.size, union.size)), np.zeros((union.size, union.size))
+    where = np.searchsorted(union, dofs)
+    for e in range(len(elements)):
+        ix = np.ix_(where[e], where[e])
+        dK[ix] += k1[e] - k0[e]
+        dM[ix] += m1[e] - m0[e]
+    for d, k, m in parts:
+        ix = np.ix_(np.searchsorted(union, d), np.searchsorted(union, d))
+        dK[ix] += k
+        dM[ix] += m
+    free_at = np.minimum(np.searchsorted(fe.free, union), len(fe.free) - 1)
+    free = fe.free[free_at] == union  # a constrained DOF's entries act on nothing
+    dT = (interpolation_matrix(n1, fe.free, positions, cache)
+          - interpolation_matrix(n0, fe.free, positions, cache)) / step
+    return ("matrices", free_at[free], dK[np.ix_(free, free)] / step,
+            dM[np.ix_(free, free)] / step, dT)
+
+
 _BEAM_FIELDS = tuple(f.name for f in fields(Beam) if f.name != "attachments")
+_FIELDS_BUT_PARTS = tuple(f for f in _BEAM_FIELDS if f != "segments")
 
 
 def _only_attachments_differ(old, new):
