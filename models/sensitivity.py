@@ -144,7 +144,10 @@ def _column(make_beam, values, p, h, theory, n_elements, positions, fe, sel, md,
         return "matrices", dofs, dK / h, dM / h, None
     if nodes is fe.nodes:
         fe2 = assemble(beam, theory=theory, nodes=nodes, cache=cache)
-        return "matrices", None, (fe2.K - fe.K) / h, (fe2.M - fe.M) / h, None
+        dK, dM = fe2.K - fe.K, fe2.M - fe.M
+        touched = np.flatnonzero(np.any(dK != 0, axis=1) | np.any(dM != 0, axis=1))
+        ix = np.ix_(touched, touched)  # a segment's factor: the elements inside it alone
+        return "matrices", touched, dK[ix] / h, dM[ix] / h, None
     if nodes is not None:
         moved[p] -= 2 * h
         before = make_beam(list(moved))
