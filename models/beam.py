@@ -18,7 +18,7 @@ import functools
 import math
 import numbers
 from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
@@ -184,19 +184,27 @@ class Beam:
                 f"m={self.mass_per_length:.4g} kg/m{extra})")
 
     # -- variations (immutable: each returns a new beam) ------------------------------
+    def _changed(self, **changes):
+        """This beam with ``changes`` (fields by name), checked: dataclasses.replace without
+        its walk over the fields (a fit builds thousands of beams)."""
+        new = object.__new__(Beam)
+        new.__dict__.update({name: self.__dict__[name] for name in _FIELDS}, **changes)
+        new.__post_init__()  # and nothing of this beam's cached (its rigid_modes)
+        return new
+
     def with_ends(self, left, right):
-        return replace(self, left=left, right=right)
+        return self._changed(left=left, right=right)
 
     def with_mass(self, position, mass, rotary_inertia=0.0):
-        return replace(self, attachments=self.attachments + (
+        return self._changed(attachments=self.attachments + (
             Attachment(position, mass=mass, rotary_inertia=rotary_inertia),))
 
     def with_spring(self, position, translational=0.0, rotational=0.0):
-        return replace(self, attachments=self.attachments + (
+        return self._changed(attachments=self.attachments + (
             Attachment(position, translational=translational, rotational=rotational),))
 
     def with_segment(self, start, end, stiffness_factor=1.0, mass_factor=1.0):
-        return replace(self, segments=self.segments + (
+        return self._changed(segments=self.segments + (
             Segment(start, end, stiffness_factor, mass_factor),))
 
     def supports_as_springs(self, translational, rotational):
@@ -217,7 +225,7 @@ class Beam:
         return replace(self, attachments=(), segments=(), axial_load=0.0)
 
     def with_axial_load(self, load):
-        return replace(self, axial_load=load)
+        return self._changed(axial_load=load)
 
     @property
     def is_uniform(self):
@@ -225,7 +233,7 @@ class Beam:
         return not self.segments and all(
             a.position in (0.0, self.length) for a in self.attachments)
 
-    @functools.cached_property  # a Beam is a value: counted once (an SVD per count)
+    @functools.cached_property  # a Beam is a value: counted once
     def rigid_modes(self):
         """How many rigid-body modes (w = a + b x at 0 Hz) the supports and springs leave:
         the dimension of the rigid motions {a + b x} that no support or spring resists.
@@ -258,6 +266,9 @@ class Beam:
                 sum(a.mass for a in at), sum(a.rotary_inertia for a in at))
 
 
+_FIELDS = tuple(f.name for f in fields(Beam))
+
+
 @dataclass(frozen=True, repr=False)
 class FEModel:
     """Assembled matrices of the free DOFs and what is needed to read shapes back."""
@@ -287,7 +298,7 @@ class FEModel:
         from .modal import modal_analysis
 
         return modal_analysis(self.K, self.M, n_modes, skip_rigid=skip_rigid,
-                              n_rigid=self.beam.rigid_modes)
+                              n_rigid=self.beam.rigid_modes, check_finite=False)
 
     def full(self, phi):
         """Free-DOF vectors (n_free, k) expanded with zeros at the constrained DOFs."""

@@ -337,13 +337,15 @@ def rayleigh_quotients(K, M, phi):
     return num / den
 
 
-def modal_analysis(K, M, n_modes=None, *, skip_rigid=True, n_rigid=None):
+def modal_analysis(K, M, n_modes=None, *, skip_rigid=True, n_rigid=None, check_finite=True):
     """Natural frequencies (Hz) and mass-normalised modes of (K, M) by scipy.linalg.eigh.
 
     When ``skip_rigid``, the rigid-body modes are left out: the lowest ``n_rigid`` (an FE
     beam's count from its supports, :meth:`models.beam.FEModel.modes`), else those in K's
     null space (:func:`rigid_count`).  No frequency threshold: a 1000 m beam's modes lie
     below 0.01 Hz, and a heavy tip mass's below every round-off bound on the eigenvalue.
+    ``check_finite=False`` skips scipy's check of K and M for NaN and infinity (matrices
+    assembled from a checked Beam: a non-finite result is then refused as a frequency).
 
     >>> f, phi = modal_analysis(np.array([[200.0, -100.0], [-100.0, 100.0]]), np.eye(2))
     >>> np.round(f, 4)
@@ -356,7 +358,8 @@ def modal_analysis(K, M, n_modes=None, *, skip_rigid=True, n_rigid=None):
     n = K.shape[0]
     spare = (2 if n_rigid is None else n_rigid) if skip_rigid else 0
     want = n if n_modes is None else min(n, n_modes + spare)
-    lam, phi = scipy.linalg.eigh(K, M, subset_by_index=[0, want - 1])
+    lam, phi = scipy.linalg.eigh(K, M, subset_by_index=[0, want - 1],
+                                 check_finite=check_finite)
     if lam[0] < -1e-8 * max(abs(lam[-1]), 1.0):
         raise ValueError(f"K is not positive semi-definite (eigenvalue {lam[0]:.4g}): an axial "
                          f"compression beyond the buckling load, or a negative stiffness")

@@ -61,7 +61,7 @@ def modal_sensitivities(make_beam, values, n_modes, positions, *, parameters,
     bounds = [(p.low, p.high) for p in parameters]
     logs = [p.log for p in parameters]
     fe = assemble(make_beam(list(values)), n_elements, theory=theory, cache=cache)
-    lam, phi = scipy.linalg.eigh(fe.K, fe.M, driver="gvd")
+    lam, phi = scipy.linalg.eigh(fe.K, fe.M, driver="gvd", check_finite=False)
     if lam[0] < -1e-8 * max(abs(lam[-1]), 1.0):
         raise ValueError(f"K is not positive semi-definite (eigenvalue {lam[0]:.4g}): an axial "
                          f"compression beyond the buckling load, or a negative stiffness")

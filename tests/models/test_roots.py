@@ -141,6 +141,15 @@ def test_rigid_modes_from_the_kinematics():
                        .with_spring(1.2, 100.0)) == 0
 
 
+def test_a_changed_beam_counts_its_own_rigid_modes():
+    # the count is cached on the beam; a beam made from it by with_* must not inherit it
+    free = _beam("free", "free")
+    assert free.rigid_modes == 2
+    assert free.with_ends("clamped", "free").rigid_modes == 0
+    assert free.with_spring(0.6, 100.0).rigid_modes == 1
+    assert free.with_mass(0.6, 0.1).rigid_modes == 2
+
+
 def test_high_mode_shapes_agree_between_solvers_and_with_fe():
     beam = _beam()
     x = np.linspace(0, beam.length, 41)
