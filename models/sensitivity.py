@@ -9,12 +9,14 @@ Nelson 1976 for the mode's own component):
                  - 1/2 (phi_i^T dM phi_i) phi_i
 
 with the sum over every mode of the model (the full decomposition: the expansion is then
-exact).  ``dK`` and ``dM`` are differences of the assembled matrices on the same nodes,
-which costs an assembly per parameter and no eigen-solve; a parameter that moves the mesh
-itself (a segment's end, which must sit on a node) falls back to a difference of the modal
-data.  One call gives the frequencies, the shapes at the sensors and their Jacobian for
-about the cost of one response: a least-squares fit with ``k`` parameters saves ``k``
-solves per iteration.
+exact).  ``dK`` and ``dM`` are differences on the same DOFs, taken where the parameter
+acts and no eigen-solve: of the attachments alone where only they change, of the elements
+beside the node that a segment's end carries with it (central differences, the sensors'
+interpolation moving too), else of the assembled matrices on the same nodes; a parameter
+no node can follow (a segment end appearing, or leaving an end of the beam) falls back to
+a difference of the modal data.  One call gives the frequencies, the shapes at the sensors
+and their Jacobian for about the cost of one response: a least-squares fit with ``k``
+parameters saves ``k`` solves per iteration.
 """
 
 from __future__ import annotations
