@@ -119,7 +119,7 @@ class Beam:
                              f"{self.density:g} kg/m^3 give a section beyond what floating "
                              f"point can hold")
         try:
-            w0 = math.sqrt(section[2] / section[3]) / self.length**2
+            w0 = math.sqrt(self.EI / self.mass_per_length) / self.length**2
         except OverflowError:  # a length of 1e308 m
             w0 = 0.0
         if not 1e-60 < w0 < 1e60:
@@ -497,22 +497,6 @@ def _add_attachments(K, M, attachments, places, signs=None, dofs=None):
         M[at:at + 4, at:at + 4] += sign * m
 
 
-class _Rows(Sequence):
-    """:func:`attachment_rows` over the free DOFs, built when first read (a fit's thousand
-    assemblies never read them)."""
-
-    def __init__(self, nodes, attachments, free):
-        self._args, self._list = (nodes, attachments, free), None
-
-    def __getitem__(self, i):
-        if self._list is None:
-            self._list = attachment_rows(*self._args)
-        return self._list[i]
-
-    def __len__(self):
-        return len(self._args[1])
-
-
 def _mesh(beam, n_elements, cache):
     """Uniform nodes plus a node at every attachment and segment boundary (read-only).
 
@@ -669,8 +653,9 @@ def assemble(beam, n_elements=40, *, theory="euler", lumped=False, nodes=None, c
     # the pieces, for parametrised identification: per element (DOFs among the free ones,
     # stiffness and mass blocks with the element's own factors) and per attachment (the
     # rows giving w and theta at its position)
-    elements = _Pieces(ke, me, tuple(free))
-    attachments = _Rows(nodes, beam.attachments, free)
+    elements = _Lazy(lambda: _element_pieces(ke, me, tuple(free)), len(ke))
+    attachments = _Lazy(lambda: attachment_rows(nodes, beam.attachments, free),
+                        len(beam.attachments))
     return FEModel(beam, nodes, M.take(free, 0).take(free, 1), K.take(free, 0).take(free, 1),
                    free, theory, lumped,
                    {"elements": elements, "attachments": attachments, "cache": cache})
@@ -704,26 +689,28 @@ def elements_for(beam, n_modes, *, at_least=1, error=1e-4, cache=None):
     return cache.get("elements_for", (beam, int(n_modes), int(at_least), float(error)), count)
 
 
-class _Pieces(Sequence):
-    """The per-element pieces of an assembly, built when first read (a fit's thousand
-    assemblies never read them)."""
+class _Lazy(Sequence):
+    """A list built by ``build()`` when first read (an assembly's per-element pieces and
+    attachment rows: a fit's thousand assemblies never read them)."""
 
-    def __init__(self, ke, me, free):
-        self._args, self._list = (ke, me, free), None
-
-    def _build(self):
-        if self._list is None:
-            ke, me, free = self._args
-            where = {d: i for i, d in enumerate(free)}
-            self._list = [([where.get(d) for d in range(2 * e, 2 * e + 4)], ke[e], me[e])
-                          for e in range(len(ke))]
-        return self._list
+    def __init__(self, build, size):
+        self._build, self._size, self._list = build, size, None
 
     def __getitem__(self, i):
-        return self._build()[i]
+        if self._list is None:
+            self._list = self._build()
+        return self._list[i]
 
     def __len__(self):
-        return len(self._args[0])
+        return self._size
+
+
+def _element_pieces(ke, me, free):
+    """Per element: its DOFs among the ``free`` ones (None where constrained) and its
+    stiffness and mass blocks."""
+    where = {d: i for i, d in enumerate(free)}
+    return [([where.get(d) for d in range(2 * e, 2 * e + 4)], ke[e], me[e])
+            for e in range(len(ke))]
 
 
 def fe_modal_data(fe, n_modes, positions, *, source=None):

@@ -195,21 +195,17 @@ def _moved_delta(fe, after, before, step, positions, theory, cache):
                                            [sign] * len(moving)))
     union = np.unique(np.concatenate([dofs.ravel(), *(d for d, _, _ in parts)]))
     dK, dM = np.zeros((union.size, union.size)), np.zeros((union.size, union.size))
-    where = np.searchsorted(union, dofs)
-    for e in range(len(elements)):
-        ix = np.ix_(where[e], where[e])
-        dK[ix] += k1[e] - k0[e]
-        dM[ix] += m1[e] - m0[e]
+    for i, k, m in zip(np.searchsorted(union, dofs[:, 0]), k1 - k0, m1 - m0, strict=True):
+        dK[i:i + 4, i:i + 4] += k  # an element's four DOFs are consecutive
+        dM[i:i + 4, i:i + 4] += m
     for d, k, m in parts:
         ix = np.ix_(np.searchsorted(union, d), np.searchsorted(union, d))
         dK[ix] += k
         dM[ix] += m
-    free_at = np.minimum(np.searchsorted(fe.free, union), len(fe.free) - 1)
-    free = fe.free[free_at] == union  # a constrained DOF's entries act on nothing
+    dofs, dK, dM = _on_free(fe, union, dK / step, dM / step)
     dT = (interpolation_matrix(n1, fe.free, positions, cache)
           - interpolation_matrix(n0, fe.free, positions, cache)) / step
-    return ("matrices", free_at[free], dK[np.ix_(free, free)] / step,
-            dM[np.ix_(free, free)] / step, dT)
+    return "matrices", dofs, dK, dM, dT
 
 
 _BEAM_FIELDS = tuple(f.name for f in fields(Beam) if f.name != "attachments")
@@ -233,8 +229,15 @@ def _attachment_delta(fe, beam):
         fe.nodes, [beam.attachments[i] for i in changed] + [fe.beam.attachments[i]
                                                             for i in changed],
         [1.0] * len(changed) + [-1.0] * len(changed))
+    return _on_free(fe, dofs, dK, dM)
+
+
+def _on_free(fe, dofs, dK, dM):
+    """``(free dofs, dK, dM)``: matrices over the mesh's DOFs ``dofs`` (increasing) kept
+    on those of them that are free in ``fe``, numbered among its free DOFs (a constrained
+    DOF's entries act on nothing)."""
     at = np.minimum(np.searchsorted(fe.free, dofs), len(fe.free) - 1)
-    free = fe.free[at] == dofs  # a constrained DOF's entries act on nothing
+    free = fe.free[at] == dofs
     return at[free], dK[np.ix_(free, free)], dM[np.ix_(free, free)]
 
 

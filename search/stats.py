@@ -167,10 +167,10 @@ def residuals(measured, model, n_modes=None):
     if model is None:  # a response that cannot be computed (a beam past buckling)
         return e_f, e_s
     shapes = _shapes_at(model, measured.positions)
-    pairs = pair(measured, model, n_modes=n)
-    if not pairs:
+    paired = _paired(measured, model, n)
+    if paired is None:
         return e_f, e_s
-    i, j = (np.array(k) for k in zip(*((p[0], p[1]) for p in pairs), strict=True))
+    i, j = paired
     e_f[i] = model.frequencies_hz[j] / f_m[i] - 1.0
     if e_s is not None and shapes is not None:  # each shape scaled onto its measured one
         phi_m, phi = measured.shapes[:, i], shapes[:, j]
@@ -178,6 +178,15 @@ def residuals(measured, model, n_modes=None):
                                                             1e-300)
         e_s[:, i] = (a * phi - phi_m) / np.max(np.abs(phi_m), axis=0)
     return e_f, e_s
+
+
+def _paired(measured, model, n_modes):
+    """The measured and model mode indices (two arrays) of the first ``n_modes`` measured
+    modes' pairs (:func:`search.objectives.pair`), or None when none pairs."""
+    pairs = pair(measured, model, n_modes=n_modes)
+    if not pairs:
+        return None
+    return tuple(np.array(k) for k in zip(*((p[0], p[1]) for p in pairs), strict=True))
 
 
 @dataclass(frozen=True)
@@ -433,10 +442,10 @@ def _residual_derivatives(measured, model, dF, dS):
     shapes = _shapes_at(model, measured.positions)
     if de_s is not None and (shapes is not model.shapes or shapes is None):
         raise StatsError("sensitivities need the model's shapes at the measured positions")
-    pairs = pair(measured, model, n_modes=measured.n_modes)
-    if not pairs:
+    paired = _paired(measured, model, measured.n_modes)
+    if paired is None:
         return de_f, de_s
-    i, j = (np.array(v) for v in zip(*((p[0], p[1]) for p in pairs), strict=True))
+    i, j = paired
     de_f[i] = dF[j] / measured.frequencies_hz[i, None]
     if de_s is not None:  # d(a phi - phi_m) with a = phi.phi_m / phi.phi
         phi_m, phi, dphi = measured.shapes[:, i], shapes[:, j], dS[:, j, :]
