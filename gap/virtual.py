@@ -6,12 +6,12 @@ built as a **3-D solid** (:func:`models.solid.solid_modes`, 27-node hexahedra) w
 features modelled as they are made:
 
 - a control (the plain solid) -> none;
-- a clamp through a soft pad (the first 1-2 element lengths with E x 0.02-0.1) ->
+- a clamp through a soft pad (the first 1-2 cells of about 17 mm with E x 0.02-0.1) ->
   support_flexibility (or a local stiffness loss within 0.1 L of the root: the same
   compliance);
 - a clamp that holds the lower 40-70% of the root face only -> support_flexibility (or a
   local stiffness loss at the root);
-- a slot cut by removing the top elements over 2 element lengths, a quarter or half of
+- a slot cut by removing the top elements over 2 cells of about 17 mm, a quarter or half of
   the height deep, at 0.2-0.7 L -> local_stiffness_loss;
 - a glued block of 5-20% of the beam's mass over 4% of L at 0.3-0.9 L -> added_mass;
 - a linear taper of the height to 60-80% at the tip (outside the library) -> unexplained;
@@ -73,7 +73,15 @@ BAND = (0.0, 1000.0)  # Hz
 LINES = 0.125  # Hz between FRF lines
 FS, DURATION = 2560.0, 120.0  # ambient sampling (Hz) and length (s)
 PAPER_BAND, PAPER_FS = (0.0, 200.0), 512.0  # the paper's beam: its first five modes
-NX_PER_M = 60  # elements along the solid per metre of length
+NX_PER_M = 60  # cells of the features' grid per metre: a pad or a slot spans whole cells
+# the solid's mesh: elements along per cell, and across the width and the height.  The
+# truth's own discretisation error must stay near the extraction's noise (FRF frequencies
+# to 0.015%, shapes to 0.06%) or the diagnosis is asked to explain the truth's mesh: one
+# element per cell and 2 x 2 across (the mesh before) were 0.08-0.22% off in frequency and
+# up to 1.8% in a seventh mode's shape against 4 per cell and 4 x 4; 4 per cell and 3 x 3
+# are 0.011-0.018% and 0.23% off a mesh of 8 per cell and 4 x 4 (an aluminium cantilever,
+# L/h 108, seven bending modes to 1 kHz)
+MESH_ALONG, MESH_ACROSS = 4, 3
 CACHE_VERSION = 2  # bump when solid_modes changes what it returns (2: exact block masses)
 
 
@@ -133,9 +141,10 @@ def cases(n=18, seed=0):
         blocks = [(float(xi), 0.01, float(mi)) for xi, mi in zip(x, masses, strict=True)]
         for xi, mi in zip(x, masses, strict=True):
             nominal = nominal.with_mass(float(xi), float(mi))
-        nx = int(round(NX_PER_M * L / 2)) * 2
+        nx = int(round(NX_PER_M * L / 2)) * 2  # cells along the beam
         # the truth's material is off the handbook's: a stiffness scale is right too
-        features, location, also = {"nx": nx}, None, ("stiffness_scale",)
+        features = {"nx": MESH_ALONG * nx, "ny": MESH_ACROSS, "nz": MESH_ACROSS}
+        location, also = None, ("stiffness_scale",)
         expected = "none"
         label = f"{name} {ends[0]}-{ends[1]} control"
         if family == "pad":
@@ -193,6 +202,8 @@ def cases(n=18, seed=0):
                 "added_mass"
             also = CONTINUUM_MASS
         features["blocks"] = tuple(blocks)
+        if expected != "unexplained":  # a solid's section shears: beside it, right too
+            also = _with_shear(expected, also)
         # the hammer near the free end, which no mode has a node at (0.93 L is the
         # cantilever's fifth mode's last node: hit there, its shape is noise)
         hammer = (float(0.98 * L), float(0.4 * b / 2))
@@ -202,6 +213,21 @@ def cases(n=18, seed=0):
                                {"paper": "cantilever",
                                 "paper tip mass": "cantilever_tip_mass"}.get(family)))
     return out
+
+
+def _with_shear(expected, also):
+    """``also`` and, for the expected answer and each of ``also``, the same with
+    ``shear_deformation`` beside it (``shear_deformation`` alone for ``none``): the truth
+    is a continuum whose section shears and turns, which the Euler-Bernoulli nominal
+    lacks and a converged solid shows at an extraction's precision (an aluminium control,
+    L/h 108, at seed 1 was ``shear_deformation`` at P 1.00 from FRFs and from ambient
+    records), as the independent suite accepts for its 2-D continua."""
+    out = list(also)
+    for a in (expected, *also):
+        parts = set(a.split("+")) - {"none"}
+        if "shear_deformation" not in parts:
+            out.append("+".join(sorted(parts | {"shear_deformation"})))
+    return tuple(dict.fromkeys(out))
 
 
 def _cache_dir():
@@ -351,16 +377,18 @@ def validate(case):
     """The solid checked before it is trusted, on ``case``'s beam without its features:
     its bending frequencies against Euler-Bernoulli (transfer matrices) and Timoshenko
     (200 elements), and against the same solid on a mesh twice as fine along the beam and
-    on one twice as fine across the section (relative differences, per mode in the
+    on one of 4 x 4 elements across the section (relative differences, per mode in the
     band)."""
     from models.cache import ModelCache
     from models.transfer import transfer_modal_data
 
-    t, nx = case.truth, case.features["nx"]
+    t = case.truth
+    mesh = {k: case.features[k] for k in ("nx", "ny", "nz")}
+    nx = mesh["nx"]
     x = case.sensors[:, 0]
     points = np.column_stack([x, np.zeros_like(x)])
     coarse, fine, section = (solid_modes(t, 24, points, **k) for k in (
-        {"nx": nx}, {"nx": 2 * nx}, {"nx": nx, "ny": 4, "nz": 4}))
+        mesh, mesh | {"nx": 2 * nx}, mesh | {"ny": 4, "nz": 4}))
     fc, ff, fs = (m.frequencies_hz[m.of_kind("bending")] for m in (coarse, fine, section))
     n = int(np.sum(fc <= case.band[1]))
     eb = transfer_modal_data(t, n, x).frequencies_hz

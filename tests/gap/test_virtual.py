@@ -76,3 +76,15 @@ def test_chain_scores_count_a_torsional_mode_passed_on():
                    frequency_std=1e-3 * modes.frequencies_hz[keep])
     s = chain_scores(case, modes, md, None)
     assert s["passed_wrongly"] == 1 and s["bending_found"] == s["bending_in_band"]
+
+
+def test_a_solids_shear_is_right_beside_each_answer_and_alone_for_a_control():
+    # the truth is a continuum whose section shears: shear_deformation beside the
+    # expected answer is right (alone for a control), never for a taper (outside the
+    # library) and never instead of the feature
+    by_family = {c.family: c for c in cases(9, 0)}
+    assert {"shear_deformation", "shear_deformation+stiffness_scale"} <= set(
+        by_family["control"].also)
+    assert "local_stiffness_loss+shear_deformation" in by_family["slot"].also
+    assert "shear_deformation" not in by_family["slot"].also
+    assert by_family["taper"].also == ()
