@@ -77,10 +77,11 @@ NX_PER_M = 60  # cells of the features' grid per metre: a pad or a slot spans wh
 # the solid's mesh: elements along per cell, and across the width and the height.  The
 # truth's own discretisation error must stay near the extraction's noise (FRF frequencies
 # to 0.015%, shapes to 0.06%) or the diagnosis is asked to explain the truth's mesh: one
-# element per cell and 2 x 2 across (the mesh before) were 0.08-0.22% off in frequency and
-# up to 1.8% in a seventh mode's shape against 4 per cell and 4 x 4; 4 per cell and 3 x 3
-# are 0.011-0.018% and 0.23% off a mesh of 8 per cell and 4 x 4 (an aluminium cantilever,
-# L/h 108, seven bending modes to 1 kHz)
+# element per cell and 2 x 2 across (the mesh before) was 0.08-0.19% off in frequency and
+# 1.3% in the seventh mode's shape against 4 per cell and 2 x 2; 4 per cell and 3 x 3 is
+# 0.011-0.016% and 0.14% off a mesh of 8 per cell and 4 x 4 (an aluminium cantilever of
+# seed 1, L/h 108, its seven bending modes to 1 kHz, shapes as the largest difference
+# relative to the mode's largest entry)
 MESH_ALONG, MESH_ACROSS = 4, 3
 CACHE_VERSION = 2  # bump when solid_modes changes what it returns (2: exact block masses)
 
