@@ -46,6 +46,7 @@ from models.measured.bending import set_aside
 from models.modal import ModalData, aliased_modes, mismatch_message, scale_mismatch
 from models.sensitivity import modal_sensitivities
 from search.evidence import EQUIVALENT_ODDS, within_odds
+from search.forked import forked_map
 from search.noise import MODEL_PRECISION, Noise, discrepancy_of, lack_of_fit, noise_of
 from search.stats import ALPHA, Candidate, Fitted, Judgement, from_unit, respond
 from search.stats import fit as fit_candidate
@@ -534,7 +535,8 @@ def fit(problem, effects, localization, *, executor=None, earlier=None):
     earlier_pairs = [] if earlier is None else [t for t in earlier.trained.values()
                                                   if len(t.effects) > 1]
     if earlier_pairs:
-        paired = [_joint(problem, t, ()) for t in earlier_pairs]
+        paired = [t for ts in _fan_out(None, lambda t: [_joint(problem, t, ())], earlier_pairs,
+                                       {t.name: t.effects for t in earlier_pairs}) for t in ts]
     else:
         paired = []
         if needs_pairs(problem, judge(problem, fits).passing):
@@ -775,38 +777,65 @@ def _split(measured, holdout):
 
 
 def _train_singles(problem, effects, localization, executor, starts):
-    """Each effect fitted on the training modes (through ``executor`` when given) and
-    scored on the held-out ones; ``starts``: {label: values} of earlier fits to refit
-    from.  An effect that extends another (rotary_mass: added_mass's position and mass,
-    and a radius) starts where that one ended, its further parameters at their lower
-    quarter, instead of a scan of its own."""
-    def run(fn, items):
-        return list(executor.map(fn, items)) if executor is not None else [fn(e) for e in items]
-
-    def own(effect):
-        return _train(problem, effect, localization.seeds,
-                      None if starts is None else starts.get(effect.label))
-
+    """Each effect fitted on the training modes (over the machine's cores, or through
+    ``executor`` when given) and scored on the held-out ones; ``starts``: {label: values}
+    of earlier fits to refit from.  An effect that extends another (rotary_mass:
+    added_mass's position and mass, and a radius) starts where that one ended, its
+    further parameters at their lower quarter, instead of a scan of its own: the two are
+    fitted in turn, as one task."""
     parent = {} if starts is not None else _parents(effects)
-    roots = [e for e in effects if e.label not in parent]
-    done = dict(zip([e.label for e in roots], run(own, roots), strict=True))
+    chains = _chains(effects, parent)
+    seeds = localization.seeds
 
-    def child(effect):
-        return _train(problem, effect, scan=False, start=_extended(
-            problem.nominal, effect, done[parent[effect.label].label].values))
+    def chain(members):
+        root, *kids = members
+        first = _train(problem, root, seeds, None if starts is None else starts.get(root.label))
+        return [first, *(_train(problem, k, scan=False, start=_extended(
+            problem.nominal, k, first.values)) for k in kids)]
 
-    kids = [e for e in effects if e.label in parent]
-    done.update(zip([e.label for e in kids], run(child, kids), strict=True))
+    costs = [sum(_model_calls(problem, e, seeds, starts is None and e.label not in parent)
+                 for e in c) for c in chains]
+    done = {t.name: t for ts in _fan_out(executor, chain, chains,
+                                         {e.label: (e,) for e in effects}, costs) for t in ts}
     return [replace(t, heldout=problem.gap_of(t.beam, t.theory, problem.held))
             for t in (done[e.label] for e in effects)]
+
+
+def _chains(items, parent, name=lambda x: x.label):
+    """``items`` in tasks: each one extending none, followed by those that extend it
+    (``parent``: {name: the item's parent effect})."""
+    return [[x, *(k for k in items if name(k) in parent and parent[name(k)].label == name(x))]
+            for x in items if name(x) not in parent]
+
+
+def _fan_out(executor, fn, items, effects, costs=None):
+    """``[fn(x) for x in items]``, each a list of :class:`Trained`: through ``executor``
+    when given, else over the machine's cores (:func:`search.forked.forked_map`, ``costs``
+    balancing the shares).  A forked child's Trained travel without their effects (they
+    hold the library's closures, which do not pickle) and get them back by name from
+    ``effects`` ({name: effects})."""
+    if executor is not None:
+        return list(executor.map(fn, items))
+    bare = forked_map(lambda x: [replace(t, effects=()) for t in fn(x)], items, costs=costs)
+    return [[replace(t, effects=effects[t.name]) for t in ts] for ts in bare]
+
+
+def _model_calls(problem, effect, seeds, scan):
+    """About how many model calls :func:`_train` makes for ``effect``: its scan's points
+    and some twenty of least squares (what balances the shares of a forked map)."""
+    if not scan:
+        return 20
+    if effect.located:
+        return 5 * (11 + len(seeds)) + 20
+    return (len(SCAN) if effect.parameters_on(problem.nominal) else 1) + 20
 
 
 def _judged_fits(problem, trained, seeds, with_nominal=False):
     """:class:`Fits` of ``trained`` candidates: each at its training fit and refitted on
     every mode (from its training fit, from the localization's ``seeds`` for a located
     parameter, and a child from its parent's refit too, so that it never fits worse than
-    the parent it contains).  A candidate that cannot pass however it is refitted
-    (:func:`_hopeless`) keeps its training fit."""
+    the parent it contains; the two in turn, as one task of a forked map).  A candidate
+    that cannot pass however it is refitted (:func:`_hopeless`) keeps its training fit."""
     at_train, full = {}, {}
     if with_nominal:
         md = problem.response(problem.nominal)
@@ -815,15 +844,23 @@ def _judged_fits(problem, trained, seeds, with_nominal=False):
     for t in trained:
         at_train[t.name] = t.fitted or _refit(problem, t, refit=False)
     parent = _parents([t.effects[-1] for t in trained if len(t.effects) == 1])
-    for t in sorted(trained, key=lambda t: t.name in parent):
-        also = []
-        if t.name in parent and parent[t.name].label in full:
-            p = full[parent[t.name].label]
-            also = [_extended(problem.nominal, t.effects[-1],
-                              [p.values[q.name] for q in parent[t.name].parameters_on(
-                                  problem.nominal)])]
-        full[t.name] = at_train[t.name] if _hopeless(problem, at_train[t.name]) \
-            and not also else _refit(problem, t, seeds=seeds, also=also)
+
+    def refit(t, before=None):  # ``before``: the refit of the parent t extends
+        also = [] if before is None else [_extended(
+            problem.nominal, t.effects[-1],
+            [before.values[q.name] for q in parent[t.name].parameters_on(problem.nominal)])]
+        return at_train[t.name] if _hopeless(problem, at_train[t.name]) and not also \
+            else _refit(problem, t, seeds=seeds, also=also)
+
+    def chain(members):
+        first = refit(members[0])
+        return [first, *(refit(k, first) for k in members[1:])]
+
+    chains = _chains(trained, parent, name=lambda t: t.name)
+    done = {f.name: f for fs in forked_map(chain, chains) for f in fs}
+    # the parents first, then the candidates that extend them (the judgement's order)
+    for children in (False, True):
+        full.update((t.name, done[t.name]) for t in trained if (t.name in parent) == children)
     return Fits({t.name: t for t in trained}, at_train, full)
 
 
@@ -852,11 +889,11 @@ def _train_pairs(problem, singles, effects, seeds, firsts=3):
             box = e.parameters_on(first.beam)
             guess = tuple(own.values) if own is not None and not again else \
                 tuple(from_unit(box, [0.5] * len(box)))
-            pair = Trained(f"{f_effect.label}+{e.label}", (f_effect, e),
-                           (*first.values, *guess), e.apply(first.beam, list(guess)),
-                           math.inf)
-            out.append(_joint(problem, pair, seeds))
-    return out
+            out.append(Trained(f"{f_effect.label}+{e.label}", (f_effect, e),
+                               (*first.values, *guess), e.apply(first.beam, list(guess)),
+                               math.inf))
+    return [t for ts in _fan_out(None, lambda pair: [_joint(problem, pair, seeds)], out,
+                                 {pair.name: pair.effects for pair in out}) for t in ts]
 
 
 def _passes(problem, j, fits, name):

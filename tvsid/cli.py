@@ -222,7 +222,7 @@ def _calibrate(args):
 def _gap_bench(args):
     from concurrent.futures import ThreadPoolExecutor
 
-    from tqdm import tqdm
+    tqdm = _bars()
 
     from gap.bench import cases, run_bench
 
@@ -284,7 +284,7 @@ def _gap_bench(args):
 
 
 def _id_bench(args):
-    from tqdm import tqdm
+    tqdm = _bars()
 
     from .idbench import format_outside, format_study, run_outside, run_study
 
@@ -327,7 +327,7 @@ def _stream_files(stream):
 def _track(args):
     from functools import partial
 
-    from tqdm import tqdm
+    tqdm = _bars()
 
     from models.measured.io import read_modal
 
@@ -522,7 +522,7 @@ def _identify(args):
 
 
 def _bench(args):
-    from tqdm import tqdm
+    tqdm = _bars()
 
     from .perf.report import PARTS, format_report, run_report
 
@@ -805,6 +805,16 @@ def _one_blas_thread():
     for name in BLAS_THREADS:
         os.environ[name] = "1"
     threadpool_limits(1, user_api="blas")
+
+
+def _bars():
+    """tqdm's bar class, without its monitor thread: our bars update once per case, and
+    while another thread runs, a diagnosis fits its candidates on one core alone
+    (:mod:`search.forked`)."""
+    from tqdm import tqdm
+
+    tqdm.monitor_interval = 0
+    return tqdm
 
 
 def main(argv=None):
