@@ -449,6 +449,8 @@ class Trained:
     # the search.stats Fitted of that training fit (every mode's residuals at ``values``),
     # when this problem's fit made it: judged as it is, not computed again
     fitted: Fitted | None = field(default=None, repr=False, compare=False)
+    # its refit on every mode (:func:`_refitted`), when the task that trained it made that
+    refitted: Fitted | None = field(default=None, repr=False, compare=False)
 
     @property
     def theory(self):
@@ -535,8 +537,9 @@ def fit(problem, effects, localization, *, executor=None, earlier=None):
     earlier_pairs = [] if earlier is None else [t for t in earlier.trained.values()
                                                   if len(t.effects) > 1]
     if earlier_pairs:
-        paired = [t for ts in _fan_out(None, lambda t: [_joint(problem, t, ())], earlier_pairs,
-                                       {t.name: t.effects for t in earlier_pairs}) for t in ts]
+        paired = [t for ts in _fan_out(None, lambda t: [_refitted(problem, _joint(
+            problem, t, ()), ())], earlier_pairs, {t.name: t.effects for t in earlier_pairs})
+                  for t in ts]
     else:
         paired = []
         if needs_pairs(problem, judge(problem, fits).passing):
@@ -778,27 +781,37 @@ def _split(measured, holdout):
 
 def _train_singles(problem, effects, localization, executor, starts):
     """Each effect fitted on the training modes (over the machine's cores, or through
-    ``executor`` when given) and scored on the held-out ones; ``starts``: {label: values}
-    of earlier fits to refit from.  An effect that extends another (rotary_mass:
-    added_mass's position and mass, and a radius) starts where that one ended, its
-    further parameters at their lower quarter, instead of a scan of its own: the two are
-    fitted in turn, as one task."""
-    parent = {} if starts is not None else _parents(effects)
+    ``executor`` when given), scored on the held-out ones and refitted on every mode
+    (:func:`_refitted`); ``starts``: {label: values} of earlier fits to refit from.  An
+    effect that extends another (rotary_mass: added_mass's position and mass, and a
+    radius) starts where that one ended, its further parameters at their lower quarter,
+    instead of a scan of its own, and is refitted from that one's refit too: the two are
+    one task."""
+    parent = _parents(effects)
     chains = _chains(effects, parent)
     seeds = localization.seeds
 
-    def chain(members):
-        root, *kids = members
-        first = _train(problem, root, seeds, None if starts is None else starts.get(root.label))
-        return [first, *(_train(problem, k, scan=False, start=_extended(
-            problem.nominal, k, first.values)) for k in kids)]
+    def train(effect, first=None):  # first: the fit of the effect it extends
+        if starts is not None:
+            return _train(problem, effect, seeds, starts.get(effect.label))
+        if first is None:
+            return _train(problem, effect, seeds)
+        return _train(problem, effect, scan=False,
+                      start=_extended(problem.nominal, effect, first.values))
 
-    costs = [sum(_model_calls(problem, e, seeds, starts is None and e.label not in parent)
+    def chain(members):
+        first = train(members[0])
+        out = [first, *(train(k, first) for k in members[1:])]
+        out = [replace(t, heldout=problem.gap_of(t.beam, t.theory, problem.held)) for t in out]
+        head = _refitted(problem, out[0], seeds)
+        return [head, *(_refitted(problem, t, seeds, parent[t.name], head.refitted)
+                        for t in out[1:])]
+
+    costs = [sum(_model_calls(problem, e, seeds, starts is not None or e.label not in parent)
                  for e in c) for c in chains]
     done = {t.name: t for ts in _fan_out(executor, chain, chains,
                                          {e.label: (e,) for e in effects}, costs) for t in ts}
-    return [replace(t, heldout=problem.gap_of(t.beam, t.theory, problem.held))
-            for t in (done[e.label] for e in effects)]
+    return [done[e.label] for e in effects]
 
 
 def _chains(items, parent, name=lambda x: x.label):
@@ -831,11 +844,9 @@ def _model_calls(problem, effect, seeds, scan):
 
 
 def _judged_fits(problem, trained, seeds, with_nominal=False):
-    """:class:`Fits` of ``trained`` candidates: each at its training fit and refitted on
-    every mode (from its training fit, from the localization's ``seeds`` for a located
-    parameter, and a child from its parent's refit too, so that it never fits worse than
-    the parent it contains; the two in turn, as one task of a forked map).  A candidate
-    that cannot pass however it is refitted (:func:`_hopeless`) keeps its training fit."""
+    """:class:`Fits` of ``trained`` candidates: each at its training fit and on every mode
+    (its ``refitted``, else refitted here: :func:`_refitted`, an effect and the one
+    extending it in turn, as one task of a forked map)."""
     at_train, full = {}, {}
     if with_nominal:
         md = problem.response(problem.nominal)
@@ -845,23 +856,35 @@ def _judged_fits(problem, trained, seeds, with_nominal=False):
         at_train[t.name] = t.fitted or _refit(problem, t, refit=False)
     parent = _parents([t.effects[-1] for t in trained if len(t.effects) == 1])
 
-    def refit(t, before=None):  # ``before``: the refit of the parent t extends
-        also = [] if before is None else [_extended(
-            problem.nominal, t.effects[-1],
-            [before.values[q.name] for q in parent[t.name].parameters_on(problem.nominal)])]
-        return at_train[t.name] if _hopeless(problem, at_train[t.name]) and not also \
-            else _refit(problem, t, seeds=seeds, also=also)
-
     def chain(members):
-        first = refit(members[0])
-        return [first, *(refit(k, first) for k in members[1:])]
+        head = _refitted(problem, members[0], seeds)
+        return [head, *(_refitted(problem, k, seeds, parent[k.name], head.refitted)
+                        for k in members[1:])]
 
-    chains = _chains(trained, parent, name=lambda t: t.name)
-    done = {f.name: f for fs in forked_map(chain, chains) for f in fs}
+    todo = [t for t in trained if t.refitted is None]
+    chains = _chains(todo, parent, name=lambda t: t.name)
+    done = {t.name: t.refitted for t in trained if t.refitted is not None}
+    done.update((t.name, t.refitted) for ts in _fan_out(
+        None, chain, chains, {t.name: t.effects for t in todo}) for t in ts)
     # the parents first, then the candidates that extend them (the judgement's order)
     for children in (False, True):
         full.update((t.name, done[t.name]) for t in trained if (t.name in parent) == children)
     return Fits({t.name: t for t in trained}, at_train, full)
+
+
+def _refitted(problem, t, seeds, parent=None, before=None):
+    """``t`` with its fit on every mode (``refitted``): bounded least squares from its
+    training fit, from the localization's ``seeds`` for a located parameter and -- for a
+    candidate extending ``parent``, whose refit was ``before`` -- from that refit too, so
+    that it never fits worse than the parent it contains.  A candidate that cannot pass
+    however it is refitted (:func:`_hopeless`) keeps its training fit."""
+    at_train = t.fitted or _refit(problem, t, refit=False)
+    also = [] if before is None else [_extended(
+        problem.nominal, t.effects[-1],
+        [before.values[q.name] for q in parent.parameters_on(problem.nominal)])]
+    full = at_train if _hopeless(problem, at_train) and not also \
+        else _refit(problem, t, seeds=seeds, also=also)
+    return replace(t, fitted=at_train, refitted=full)
 
 
 def _train_pairs(problem, singles, effects, seeds, firsts=3):
@@ -892,8 +915,9 @@ def _train_pairs(problem, singles, effects, seeds, firsts=3):
             out.append(Trained(f"{f_effect.label}+{e.label}", (f_effect, e),
                                (*first.values, *guess), e.apply(first.beam, list(guess)),
                                math.inf))
-    return [t for ts in _fan_out(None, lambda pair: [_joint(problem, pair, seeds)], out,
-                                 {pair.name: pair.effects for pair in out}) for t in ts]
+    return [t for ts in _fan_out(None, lambda pair: [_refitted(problem, _joint(
+        problem, pair, seeds), ())], out, {pair.name: pair.effects for pair in out})
+            for t in ts]
 
 
 def _passes(problem, j, fits, name):

@@ -354,14 +354,20 @@ def interpolation_matrix(nodes, free, positions, cache=None):
 def _interpolation(nodes_bytes, free_bytes, positions_bytes):
     nodes, positions = np.frombuffer(nodes_bytes), np.frombuffer(positions_bytes)
     free = np.frombuffer(free_bytes, dtype=np.intp)
-    T = np.zeros((positions.size, 2 * len(nodes)))
-    e = np.clip(np.searchsorted(nodes, positions, side="right") - 1, 0, len(nodes) - 2)
+    m = positions.size
+    T = np.zeros((m, 2 * len(nodes)))
+    # ufuncs rather than np.clip: this runs once per mesh a fit makes
+    e = np.minimum(np.maximum(np.searchsorted(nodes, positions, side="right") - 1, 0),
+                   len(nodes) - 2)
     h = nodes[e + 1] - nodes[e]
-    xi = np.clip((positions - nodes[e]) / h, 0.0, 1.0)
-    cols = np.stack([2 * e, 2 * e + 1, 2 * e + 2, 2 * e + 3], axis=1)
-    vals = np.stack([1 - 3 * xi**2 + 2 * xi**3, h * (xi - 2 * xi**2 + xi**3),
-                     3 * xi**2 - 2 * xi**3, h * (-xi**2 + xi**3)], axis=1)
-    T[np.arange(positions.size)[:, None], cols] = vals
+    xi = np.minimum(np.maximum((positions - nodes[e]) / h, 0.0), 1.0)
+    xi2, xi3 = xi**2, xi**3
+    vals = np.empty((m, 4))
+    vals[:, 0] = 1 - 3 * xi2 + 2 * xi3
+    vals[:, 1] = h * (xi - 2 * xi2 + xi3)
+    vals[:, 2] = 3 * xi2 - 2 * xi3
+    vals[:, 3] = h * (xi3 - xi2)
+    T[np.arange(m)[:, None], 2 * e[:, None] + np.arange(4)] = vals
     T = T[:, free]
     T.flags.writeable = False
     return T
