@@ -397,23 +397,28 @@ _KG = np.array([[36, 3, -36, 3], [3, 4, -3, -1], [-36, -3, 36, -3], [3, -1, -3, 
 _ROTATIONS = np.array([False, True, False, True])  # the element's DOFs w1, t1, w2, t2
 
 
-def _element_matrices(h, EI, m, theory, beam, lumped):
+def _element_matrices(h, EI, m, theory, beam, lumped, axial=True):
     """Element stiffness, mass and unit-load geometric stiffness, each (elements, 4, 4),
     of elements of lengths ``h`` with bending stiffnesses ``EI`` and masses per length
-    ``m`` (arrays, one entry per element)."""
+    ``m`` (arrays, one entry per element); the geometric stiffness None unless
+    ``axial``."""
     h, EI, m = (np.asarray(v, dtype=float) for v in (h, EI, m))
     d = np.where(_ROTATIONS, h[:, None], 1.0)
     scale = d[:, :, None] * d[:, None, :]  # h^(n_i + n_j)
-    if theory == "euler":
-        phi, powers = 0.0, np.array([[1.0, 0.0, 0.0]])
+    if theory == "euler":  # phi = 0: the coefficients of phi^0 alone
+        phi = 0.0
+
+        def matrix(coefficients, prefactor):
+            return (prefactor[:, None] * coefficients[0].reshape(1, 16)).reshape(
+                -1, 4, 4) * scale
     else:
         factor = EI / beam.EI  # segments scale E I and, with it, the shear stiffness
         phi = 12 * EI / (beam.kappa * beam.shear_modulus * beam.area * factor * h * h)
         powers = np.stack([np.ones_like(phi), phi, phi * phi], axis=1)
 
-    def matrix(coefficients, prefactor):
-        return (prefactor[:, None] * (powers @ coefficients.reshape(3, 16))).reshape(
-            -1, 4, 4) * scale
+        def matrix(coefficients, prefactor):
+            return (prefactor[:, None] * (powers @ coefficients.reshape(3, 16))).reshape(
+                -1, 4, 4) * scale
 
     k = matrix(_K, EI / ((1 + phi) * h**3))
     mm = matrix(_MT, m * h / (210 * (1 + phi) ** 2))
@@ -422,7 +427,7 @@ def _element_matrices(h, EI, m, theory, beam, lumped):
     if lumped:  # HRZ: diagonal scaled so the translational masses sum to m h
         diag = np.diagonal(mm, axis1=1, axis2=2)
         mm = (diag * (m * h / (diag[:, 0] + diag[:, 2]))[:, None])[:, :, None] * np.eye(4)
-    kg = (1 / (30 * h))[:, None, None] * _KG * scale
+    kg = None if not axial else (1 / (30 * h))[:, None, None] * _KG * scale
     return k, mm, kg
 
 
@@ -563,8 +568,19 @@ def element_blocks(beam, nodes, elements=slice(None), *, theory="euler", lumped=
         sf[inside] *= s.stiffness_factor
         mf[inside] *= s.mass_factor
     k, me, kg = _element_matrices(lengths, beam.EI * sf, beam.mass_per_length * mf, theory,
-                                  beam, lumped)
-    return k + beam.axial_load * kg, me
+                                  beam, lumped, axial=beam.axial_load != 0)
+    return (k if kg is None else k + beam.axial_load * kg), me
+
+
+@functools.lru_cache(maxsize=64)
+def _block_places(n_elements):
+    """Where each element's 4 x 4 block goes in the flattened matrix over all
+    ``2 (n_elements + 1)`` DOFs (read-only; the same for every mesh of that size)."""
+    n = 2 * (n_elements + 1)
+    dofs = 2 * np.arange(n_elements)[:, None] + np.arange(4)  # (elements, 4)
+    flat = (dofs[:, :, None] * n + dofs[:, None, :]).ravel()
+    flat.flags.writeable = False
+    return flat
 
 
 def _elements(beam, nodes_bytes, theory, lumped):
@@ -575,13 +591,10 @@ def _elements(beam, nodes_bytes, theory, lumped):
     (``beam``'s attachments and ends are not read)."""
     nodes = np.frombuffer(nodes_bytes)
     n = 2 * len(nodes)
-    K, M = np.zeros((n, n)), np.zeros((n, n))
     ke, me = element_blocks(beam, nodes, theory=theory, lumped=lumped)
-    lengths = nodes[1:] - nodes[:-1]
-    dofs = 2 * np.arange(lengths.size)[:, None] + np.arange(4)  # (elements, 4)
-    flat = (dofs[:, :, None] * n + dofs[:, None, :]).ravel()  # the blocks' places in K
-    K += np.bincount(flat, ke.ravel(), minlength=n * n).reshape(n, n)
-    M += np.bincount(flat, me.ravel(), minlength=n * n).reshape(n, n)
+    flat = _block_places(len(nodes) - 1)
+    K = np.bincount(flat, ke.ravel(), minlength=n * n).reshape(n, n)
+    M = np.bincount(flat, me.ravel(), minlength=n * n).reshape(n, n)
     for a in (K, M, ke, me):
         a.flags.writeable = False
     return K, M, ke, me

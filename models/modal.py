@@ -363,7 +363,7 @@ def modal_analysis(K, M, n_modes=None, *, skip_rigid=True, n_rigid=None, check_f
     if lam[0] < -1e-8 * max(abs(lam[-1]), 1.0):
         raise ValueError(f"K is not positive semi-definite (eigenvalue {lam[0]:.4g}): an axial "
                          f"compression beyond the buckling load, or a negative stiffness")
-    f = np.sqrt(np.clip(rayleigh_quotients(K, M, phi), 0.0, None)) / (2 * np.pi)
+    f = np.sqrt(np.maximum(rayleigh_quotients(K, M, phi), 0.0)) / (2 * np.pi)
     if skip_rigid:
         r = rigid_count(K, phi) if n_rigid is None else min(int(n_rigid), f.size)
         f, phi = f[r:], phi[:, r:]

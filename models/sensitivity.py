@@ -71,7 +71,7 @@ def modal_sensitivities(make_beam, values, n_modes, positions, *, parameters,
     sel = np.arange(r, min(r + n_modes, lam.size))
     lam = lam.copy()
     lam[sel] = rayleigh_quotients(fe.K, fe.M, phi[:, sel])  # as modal_analysis's
-    f_all = np.sqrt(np.clip(lam, 0.0, None)) / (2 * math.pi)
+    f_all = np.sqrt(np.maximum(lam, 0.0)) / (2 * math.pi)
     T = fe.interpolation(positions)
     U = T @ phi[:, sel]
     peak_at = np.argmax(abs(U), axis=0)

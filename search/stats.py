@@ -110,7 +110,7 @@ def from_unit(parameters, u, box=None):
     """Physical values of the point ``u`` of the unit box (each in [0, 1], clipped);
     ``box``: the parameters' :func:`_box`, when held."""
     lo, hi, logs = _box(parameters) if box is None else box
-    x = lo + np.clip(np.asarray(u, dtype=float), 0.0, 1.0) * (hi - lo)
+    x = lo + np.minimum(np.maximum(np.asarray(u, dtype=float), 0.0), 1.0) * (hi - lo)
     return np.where(logs, np.exp(np.where(logs, x, 0.0)), x)
 
 
