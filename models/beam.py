@@ -105,6 +105,39 @@ class Beam:
     shear_coefficient: float | None = None  # None: Cowper's value for a rectangle
 
     def __post_init__(self):
+        self._check()
+
+    def _check(self, changed=None):
+        """The checks of the fields ``changed`` (names; None: all), what a new beam must
+        pass; the sizes' checks run when any size or the length changed (the attachments
+        and segments must then lie on it too)."""
+        sized = changed is None or not _SIZES.isdisjoint(changed)
+        if sized:
+            self._check_sizes()
+        if changed is None or "poisson_ratio" in changed:
+            if not (0 <= self.poisson_ratio < 0.5):
+                raise ValueError(f"beam poisson_ratio must be in [0, 0.5), got "
+                                 f"{self.poisson_ratio!r}")
+        if changed is None or "left" in changed or "right" in changed:
+            for side in ("left", "right"):
+                if getattr(self, side) not in END_CONDITIONS:
+                    raise ValueError(f"beam {side} end {getattr(self, side)!r} is not one of "
+                                     f"{', '.join(END_CONDITIONS)}")
+        if sized or "attachments" in changed:
+            for a in self.attachments:
+                if not 0 <= a.position <= self.length:
+                    raise ValueError(f"attachment at {a.position!r} m lies outside the beam "
+                                     f"[0, {self.length}] m")
+                if min(a.mass, a.rotary_inertia, a.translational, a.rotational) < 0:
+                    raise ValueError(f"attachment at {a.position} m has a negative value: {a}")
+        if sized or "segments" in changed:
+            for sg in self.segments:
+                if not 0 <= sg.start < sg.end <= self.length:
+                    raise ValueError(f"segment [{sg.start}, {sg.end}] m is not inside the beam")
+                if sg.stiffness_factor <= 0 or sg.mass_factor <= 0:
+                    raise ValueError(f"segment factors must be positive: {sg}")
+
+    def _check_sizes(self):
         sizes = (self.length, self.width, self.height, self.youngs_modulus, self.density)
         if not all(type(v) in (float, int) and 0 < v < math.inf for v in sizes):
             for name in ("length", "width", "height", "youngs_modulus", "density"):
@@ -126,23 +159,6 @@ class Beam:
             raise ValueError(f"beam youngs_modulus {self.youngs_modulus:g} Pa, density "
                              f"{self.density:g} kg/m^3 and dimensions give a frequency scale "
                              f"of {w0:.3g} rad/s, beyond what floating point can solve")
-        if not (0 <= self.poisson_ratio < 0.5):
-            raise ValueError(f"beam poisson_ratio must be in [0, 0.5), got {self.poisson_ratio!r}")
-        for side in ("left", "right"):
-            if getattr(self, side) not in END_CONDITIONS:
-                raise ValueError(f"beam {side} end {getattr(self, side)!r} is not one of "
-                                 f"{', '.join(END_CONDITIONS)}")
-        for a in self.attachments:
-            if not 0 <= a.position <= self.length:
-                raise ValueError(f"attachment at {a.position!r} m lies outside the beam "
-                                 f"[0, {self.length}] m")
-            if min(a.mass, a.rotary_inertia, a.translational, a.rotational) < 0:
-                raise ValueError(f"attachment at {a.position} m has a negative value: {a}")
-        for s in self.segments:
-            if not 0 <= s.start < s.end <= self.length:
-                raise ValueError(f"segment [{s.start}, {s.end}] m is not inside the beam")
-            if s.stiffness_factor <= 0 or s.mass_factor <= 0:
-                raise ValueError(f"segment factors must be positive: {s}")
 
     # -- derived section properties (eq. 17: I = b h^3 / 12, m = rho b h) --------------
     @property
@@ -189,8 +205,8 @@ class Beam:
         its walk over the fields (a fit builds thousands of beams)."""
         new = object.__new__(Beam)
         new.__dict__.update({name: self.__dict__[name] for name in _FIELDS}, **changes)
-        new.__post_init__()  # and nothing of this beam's cached (its rigid_modes)
-        return new
+        new._check(changes)  # what changed (this beam passed the rest); nothing of this
+        return new  # beam's cached (its rigid_modes) is carried over
 
     def with_ends(self, left, right):
         return self._changed(left=left, right=right)
@@ -267,6 +283,7 @@ class Beam:
 
 
 _FIELDS = tuple(f.name for f in fields(Beam))
+_SIZES = frozenset({"length", "width", "height", "youngs_modulus", "density"})
 
 
 @dataclass(frozen=True, repr=False)
@@ -482,7 +499,7 @@ def attachment_blocks(nodes, attachments, signs):
     mesh's, increasing) that they touch, the four of the element each acts in
     (:func:`_place`)."""
     places = [_place(nodes, a.position) for a in attachments]
-    dofs = np.unique([p[0] + k for p in places for k in range(4)])
+    dofs = np.array(sorted({p[0] + k for p in places for k in range(4)}), dtype=np.intp)
     K, M = np.zeros((dofs.size, dofs.size)), np.zeros((dofs.size, dofs.size))
     _add_attachments(K, M, attachments, places, signs, dofs)
     return dofs, K, M

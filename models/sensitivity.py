@@ -238,6 +238,8 @@ def _on_free(fe, dofs, dK, dM):
     DOF's entries act on nothing)."""
     at = np.minimum(np.searchsorted(fe.free, dofs), len(fe.free) - 1)
     free = fe.free[at] == dofs
+    if free.all():  # the commonest case: away from a support
+        return at, dK, dM
     return at[free], dK[np.ix_(free, free)], dM[np.ix_(free, free)]
 
 
