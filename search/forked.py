@@ -14,7 +14,8 @@ It forks only where that is safe and pays, else it maps in this process:
 - with more than one core available to this process and at least two items;
 - with no other Python thread running: a thread that holds a lock at the fork would hold
   it forever in the child (the test runner's, Dask's, a progress bar's monitor);
-- not inside a forked child (no forks of forks);
+- not inside a forked child (no forks of forks), nor inside a worker process of
+  ``multiprocessing`` or ``concurrent.futures`` (their pool has the cores already);
 - unless the environment sets ``TVSID_PROCESSES`` (the most processes to use; 1: none).
 
 While a map runs, BLAS runs on one thread in each process (threadpoolctl): each process
@@ -51,10 +52,18 @@ def _other_threads():
     return threading.active_count() > 1
 
 
+def _pool_worker():
+    """Whether this process is a worker of a multiprocessing pool (a process executor's)."""
+    import multiprocessing
+
+    return multiprocessing.parent_process() is not None
+
+
 def processes_available(n_items):
     """How many processes :func:`forked_map` would use for ``n_items`` items (1: this one
     alone)."""
-    if _IN_CHILD or n_items < 2 or not sys.platform.startswith("linux") or _other_threads():
+    if _IN_CHILD or n_items < 2 or not sys.platform.startswith("linux") or _other_threads() \
+            or _pool_worker():
         return 1
     cores = len(os.sched_getaffinity(0))
     limit = os.environ.get("TVSID_PROCESSES", "").strip()

@@ -86,3 +86,18 @@ def test_shares_balance_their_costs():
     shares = _shares(costs, 2)
     assert sorted(i for s in shares for i in s) == [0, 1, 2, 3, 4]
     assert sorted(sum(costs[i] for i in s) for s in shares) == [6, 6]
+
+
+def _available(n):
+    return processes_available(n)
+
+
+@linux_only
+def test_inside_a_process_pools_worker_it_maps_there(alone):
+    import concurrent.futures
+    import multiprocessing
+
+    with concurrent.futures.ProcessPoolExecutor(1, mp_context=multiprocessing.get_context(
+            "fork")) as pool:
+        assert pool.submit(_available, 4).result() == 1
+    assert processes_available(4) == 2
