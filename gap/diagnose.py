@@ -915,8 +915,10 @@ def _train_pairs(problem, singles, effects, seeds, firsts=3):
             out.append(Trained(f"{f_effect.label}+{e.label}", (f_effect, e),
                                (*first.values, *guess), e.apply(first.beam, list(guess)),
                                math.inf))
+    # a joint fit's cost grows with its parameters, and more for a located effect's
+    costs = [sum(len(e.parameters) + 2 * e.located for e in pair.effects) for pair in out]
     return [t for ts in _fan_out(None, lambda pair: [_refitted(problem, _joint(
-        problem, pair, seeds), ())], out, {pair.name: pair.effects for pair in out})
+        problem, pair, seeds), ())], out, {pair.name: pair.effects for pair in out}, costs)
             for t in ts]
 
 
