@@ -822,35 +822,6 @@ def _train_singles(problem, effects, localization, executor, starts):
     return [done[e.label] for e in effects]
 
 
-def _chains(items, parent, name=lambda x: x.label):
-    """``items`` in tasks: each one extending none, followed by those that extend it
-    (``parent``: {name: the item's parent effect})."""
-    return [[x, *(k for k in items if name(k) in parent and parent[name(k)].label == name(x))]
-            for x in items if name(x) not in parent]
-
-
-def _fan_out(executor, fn, items, effects, costs=None):
-    """``[fn(x) for x in items]``, each a list of :class:`Trained`: through ``executor``
-    when given, else over the machine's cores (:func:`search.forked.forked_map`, ``costs``
-    balancing the shares).  A forked child's Trained travel without their effects (they
-    hold the library's closures, which do not pickle) and get them back by name from
-    ``effects`` ({name: effects})."""
-    if executor is not None:
-        return list(executor.map(fn, items))
-    bare = forked_map(lambda x: [replace(t, effects=()) for t in fn(x)], items, costs=costs)
-    return [[replace(t, effects=effects[t.name]) for t in ts] for ts in bare]
-
-
-def _model_calls(problem, effect, seeds, scan):
-    """About how many model calls :func:`_train` makes for ``effect``: its scan's points
-    and some twenty of least squares (what balances the shares of a forked map)."""
-    if not scan:
-        return 20
-    if effect.located:
-        return 5 * (11 + len(seeds)) + 20
-    return (len(SCAN) if effect.parameters_on(problem.nominal) else 1) + 20
-
-
 def _judged_fits(problem, trained, seeds, with_nominal=False):
     """:class:`Fits` of ``trained`` candidates: each at its training fit and on every mode
     (its ``refitted``, else refitted here: :func:`_refitted`, an effect and the one
@@ -878,21 +849,6 @@ def _judged_fits(problem, trained, seeds, with_nominal=False):
     for children in (False, True):
         full.update((t.name, done[t.name]) for t in trained if (t.name in parent) == children)
     return Fits({t.name: t for t in trained}, at_train, full)
-
-
-def _refitted(problem, t, seeds, parent=None, before=None):
-    """``t`` with its fit on every mode (``refitted``): bounded least squares from its
-    training fit, from the localization's ``seeds`` for a located parameter and -- for a
-    candidate extending ``parent``, whose refit was ``before`` -- from that refit too, so
-    that it never fits worse than the parent it contains.  A candidate that cannot pass
-    however it is refitted (:func:`_hopeless`) keeps its training fit."""
-    at_train = t.fitted or _refit(problem, t, refit=False)
-    also = [] if before is None else [_extended(
-        problem.nominal, t.effects[-1],
-        [before.values[q.name] for q in parent.parameters_on(problem.nominal)])]
-    full = at_train if _hopeless(problem, at_train) and not also \
-        else _refit(problem, t, seeds=seeds, also=also)
-    return replace(t, fitted=at_train, refitted=full)
 
 
 def _train_pairs(problem, singles, effects, seeds, firsts=3):
@@ -930,6 +886,52 @@ def _train_pairs(problem, singles, effects, seeds, firsts=3):
             for t in ts]
 
 
+def _chains(items, parent, name=lambda x: x.label):
+    """``items`` in tasks: each one extending none, followed by those that extend it
+    (``parent``: {name: the item's parent effect})."""
+    return [[x, *(k for k in items if name(k) in parent and parent[name(k)].label == name(x))]
+            for x in items if name(x) not in parent]
+
+
+def _fan_out(executor, fn, items, effects, costs=None):
+    """``[fn(x) for x in items]``, each a list of :class:`Trained`: through ``executor``
+    when given, else over the machine's cores (:func:`search.forked.forked_map`, ``costs``
+    balancing the shares).  A forked child's Trained travel without their effects (they
+    hold the library's closures, which do not pickle) and get them back by name from
+    ``effects`` ({name: effects})."""
+    if executor is not None:
+        return list(executor.map(fn, items))
+    bare = forked_map(lambda x: [replace(t, effects=()) for t in fn(x)], items, costs=costs)
+    return [[replace(t, effects=effects[t.name]) for t in ts] for ts in bare]
+
+
+def _model_calls(problem, effect, seeds, scan):
+    """About how many model calls :func:`_train` makes for ``effect`` (what balances the
+    shares of a forked map): its scan's points and a few of least squares (as counted:
+    the scan's dominate, a located effect's five levels at each place)."""
+    extra = 10 if effect.located else 3
+    if not scan:
+        return extra
+    if effect.located:
+        return 5 * (11 + len(seeds)) + extra
+    return (len(SCAN) if effect.parameters_on(problem.nominal) else 1) + extra
+
+
+def _refitted(problem, t, seeds, parent=None, before=None):
+    """``t`` with its fit on every mode (``refitted``): bounded least squares from its
+    training fit, from the localization's ``seeds`` for a located parameter and -- for a
+    candidate extending ``parent``, whose refit was ``before`` -- from that refit too, so
+    that it never fits worse than the parent it contains.  A candidate that cannot pass
+    however it is refitted (:func:`_hopeless`) keeps its training fit."""
+    at_train = t.fitted or _refit(problem, t, refit=False)
+    also = [] if before is None else [_extended(
+        problem.nominal, t.effects[-1],
+        [before.values[q.name] for q in parent.parameters_on(problem.nominal)])]
+    full = at_train if _hopeless(problem, at_train) and not also \
+        else _refit(problem, t, seeds=seeds, also=also)
+    return replace(t, fitted=at_train, refitted=full)
+
+
 def _passes(problem, j, fits, name):
     """Whether candidate ``name`` passes (see :func:`judge`)."""
     noise, alpha = j.noise, j.alpha
@@ -962,14 +964,6 @@ def _passes(problem, j, fits, name):
     return bool(_st.f.sf(F, dof_h, dof_t) >= alpha)
 
 
-def _read_off(j, name):
-    """Whether the noise or the model discrepancy of judgement ``j`` was read off candidate
-    ``name``'s own residual."""
-    noise = j.noise
-    return (j.estimated_here and noise.model == name) or (
-        noise.discrepancy is not None and noise.discrepancy.model == name)
-
-
 def _untestable(problem, j, name):
     """Why the p-value of candidate ``name`` is no test (one sentence), or None; what tests
     it instead when something does."""
@@ -979,6 +973,13 @@ def _untestable(problem, j, name):
         why += "; its held-out modes test it instead (Chow's predictive test)"
     return why
 
+
+def _read_off(j, name):
+    """Whether the noise or the model discrepancy of judgement ``j`` was read off candidate
+    ``name``'s own residual."""
+    noise = j.noise
+    return (j.estimated_here and noise.model == name) or (
+        noise.discrepancy is not None and noise.discrepancy.model == name)
 
 def _vocabulary(label):
     """The vocabulary's name of a candidate label ("support_flexibility@right" ->
