@@ -542,8 +542,7 @@ def fit(problem, effects, localization, *, executor=None, earlier=None):
                   for t in ts]
     else:
         paired = []
-        judged = judge(problem, fits)
-        if needs_pairs(problem, judged.passing, judged.excused):
+        if needs_pairs(problem, judge(problem, fits).passing):
             paired = _train_pairs(problem, singles, effects, localization.seeds)
     if not paired:
         return fits
@@ -552,31 +551,26 @@ def fit(problem, effects, localization, *, executor=None, earlier=None):
                 {**fits.full, **more.full})
 
 
-def needs_pairs(problem, passing, excused=()):
+def needs_pairs(problem, passing):
     """Whether pairs are fitted, given the names that pass among the singles: when the
-    nominal fails and no single passes -- or, the noise estimated or the model
-    discrepancy read off a single that passes (``excused``: its pass rests on that
-    level), whenever the nominal fails: a level read off the best single would absorb a
-    second effect.  Never when the data leave a pair no degree of freedom (two
-    parameters or more and a scale per measured shape: one or two frequencies alone),
-    which it would fit exactly and untested."""
+    nominal fails and no single passes -- or, the noise estimated, whenever the nominal
+    fails (a noise read off the best single would absorb a second effect).  Never when
+    the data leave a pair no degree of freedom (two parameters or more and a scale per
+    measured shape: one or two frequencies alone), which it would fit exactly and
+    untested."""
     m = problem.measured
     data = m.n_modes * (1 if m.shapes is None else 1 + m.shapes.shape[0])
     scales = 0 if m.shapes is None else m.n_modes
     return problem.pairs and "none" not in passing and data - scales > 2 and (
-        problem.noise.estimated or not [n for n in passing if n != "none"]
-        or any(n in excused for n in passing))
+        problem.noise.estimated or not [n for n in passing if n != "none"])
 
 
 @dataclass(frozen=True)
 class GapJudgement:
-    """The candidates judged (:class:`search.stats.Judgement`), the names that pass, and
-    those whose chi-square is no test (``excused``: the noise or the model discrepancy
-    was read off them)."""
+    """The candidates judged (:class:`search.stats.Judgement`) and the names that pass."""
 
     judgement: Judgement
     passing: tuple
-    excused: tuple = ()
 
 
 def judge(problem, fits):
@@ -586,16 +580,14 @@ def judge(problem, fits):
     of the residual sum of squares from the training fit to the fit of every mode, per
     held-out degree of freedom, against the training fit's per degree of freedom, an F
     variate when the candidate is right (Chow 1960, Econometrica 28(3)).  The candidate
-    the noise or the model discrepancy was read from has its chi-square by construction
-    and takes Chow's test alone (a file's noise too: the discrepancy read off it would
-    excuse any misfit); with nothing held out it takes none.  The shapes' level estimated, every
+    the noise was read from has its chi-square by construction and takes Chow's test
+    alone; with nothing held out it takes none.  The shapes' level estimated, every
     candidate also takes the lack-of-fit test of its shapes against their pure error
     (:func:`search.noise.lack_of_fit`): the noise read off the best of candidates that all
     misfit the shapes would excuse them all."""
     j = judge_fits(list(fits.full.values()), problem.measured, problem.noise,
                    alpha=problem.alpha)
-    return GapJudgement(j, tuple(n for n in fits.full if _passes(problem, j, fits, n)),
-                        tuple(n for n in fits.full if _read_off(j, n) and not j[n].testable))
+    return GapJudgement(j, tuple(n for n in fits.full if _passes(problem, j, fits, n)))
 
 
 @dataclass(frozen=True)
@@ -940,10 +932,11 @@ def _passes(problem, j, fits, name):
             full, noise, problem.measured, problem.pure) < alpha:
         return False
     # the noise (or the model discrepancy) read off this fit, and the prior cannot
-    # reject it: its chi-square is no test, its held-out modes are (Chow's test, free of
-    # the level that was read off)
-    own = _read_off(j, name) and not j[name].testable
-    test_chow = (noise.estimated or own) and problem.held and name != "none"
+    # reject it: no test of its own
+    read_off = (j.estimated_here and noise.model == name) or (
+        noise.discrepancy is not None and noise.discrepancy.model == name)
+    own = read_off and not j[name].testable
+    test_chow = noise.estimated and problem.held and name != "none"
     if own and not test_chow:
         return True
     if not own and j[name].p_value < alpha:
@@ -968,18 +961,10 @@ def _untestable(problem, j, name):
     """Why the p-value of candidate ``name`` is no test (one sentence), or None; what tests
     it instead when something does."""
     why = j[name].untestable
-    if why is not None and problem.held and name != "none" and (
-            j.noise.estimated or _read_off(j, name)):
+    if why is not None and j.noise.estimated and problem.held and name != "none":
         why += "; its held-out modes test it instead (Chow's predictive test)"
     return why
 
-
-def _read_off(j, name):
-    """Whether the noise or the model discrepancy of judgement ``j`` was read off candidate
-    ``name``'s own residual."""
-    noise = j.noise
-    return (j.estimated_here and noise.model == name) or (
-        noise.discrepancy is not None and noise.discrepancy.model == name)
 
 def _vocabulary(label):
     """The vocabulary's name of a candidate label ("support_flexibility@right" ->

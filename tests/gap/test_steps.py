@@ -95,27 +95,6 @@ def test_judge_passes_the_right_effect_and_fails_the_nominal(steps):
     assert judged.judgement["none"].p_value < 1e-6
 
 
-def test_a_single_excused_by_a_discrepancy_read_off_it_takes_chow_and_brings_pairs(steps):
-    # the noise from the file, every candidate missing it at the discrepancy's floor: the
-    # discrepancy is read off the best single, whose chi-square is then no test.  It took
-    # none at all and kept pairs out (a partial clamp at ambient precision was a rotary
-    # mass at P 1.00, the virtual suite's seed 2): its held-out modes test it now
-    # (Chow), and the pairs are fitted beside it
-    from gap.diagnose import _untestable, needs_pairs
-    from search.noise import Discrepancy, discrepancy_of
-
-    problem, _, _, fits, _ = steps
-    floor = discrepancy_of(BEAM, MEASURED.frequencies_hz)
-    read = Discrepancy(floor.scale, a=2e-3, c=0.05, model="added_mass")
-    excused = replace(problem, noise=replace(problem.noise, discrepancy=read))
-    judged = judge(excused, fits)
-    assert judged.excused == ("added_mass",) and "added_mass" in judged.passing
-    assert "Chow's predictive test" in _untestable(excused, judged.judgement, "added_mass")
-    assert needs_pairs(excused, judged.passing, judged.excused)
-    assert not needs_pairs(excused, judged.passing)  # the rule before
-    assert not judge(problem, fits).excused  # the stated noise alone: every test stands
-
-
 def test_select_names_the_effect_and_its_equivalents(steps):
     *_, judged = steps
     v = select(judged)
