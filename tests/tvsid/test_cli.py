@@ -233,3 +233,22 @@ def test_blas_runs_on_one_thread_unless_the_user_says(monkeypatch):
         cli._one_blas_thread()
         assert "OMP_NUM_THREADS" not in os.environ
         assert {i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"} == {2}
+
+
+def test_the_progress_bars_start_no_monitor_thread():
+    # tqdm's monitor thread would keep the diagnosis's candidates on one core (search.forked
+    # forks only where no other thread runs)
+    import threading
+
+    from tqdm import tqdm
+
+    from tvsid.cli import _bars
+
+    if tqdm.monitor is not None:  # an earlier bar's, in this process
+        tqdm.monitor.exit()
+        tqdm.monitor = None
+    before = threading.active_count()
+    bar = _bars()(total=3, disable=False, file=open(os.devnull, "w"))  # noqa: SIM115
+    bar.update(1)
+    assert threading.active_count() == before
+    bar.close()
