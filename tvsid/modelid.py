@@ -13,7 +13,6 @@ from gap.localize import pure_shape_error
 from models.modal import ModalData, ModalDataError, mismatch_message, scale_mismatch
 from models.space import beam_space
 from search.evidence import within_odds
-from search.forked import forked_map
 from search.net import discrimination_net
 from search.objectives import KINDS, _response, modal_objective
 from search.statobjective import StatisticalObjective, heuristic_estimate
@@ -368,9 +367,7 @@ class Evidence:
                 *net.graph.successors(name)]
         noise = self.noise(measured)
         J = StatisticalObjective(kb, measured, noise)
-        # each fit is independent of the others (seeded by its own frame): over the cores
-        J.fits.update(zip(near, forked_map(lambda n: J.fit(kb[n]), near), strict=True))
-        verdict = select(judge([J.fits[n] for n in near], measured, noise,
+        verdict = select(judge([J.fit(kb[n]) for n in near], measured, noise,
                                alpha=self.alpha, pure=shape_pure_error(kb, measured, noise)))
         kept = verdict.answer == name and verdict.passes and verdict.testable
         return kept, self.result(verdict, kb, measured, strategy=strategy,
