@@ -245,6 +245,48 @@ def estimate_discrepancy(fits, noise, measured, alpha, grid=41):
                                               model=best.name, interval=interval))
 
 
+def discrepancy_evidence(fits, noise, measured, grid=31):
+    """{name: -2 ln evidence} of ``fits`` with the model discrepancy of ``noise``
+    marginalised over its priors, each fit at its own level: the likelihood of its
+    frequency residuals (the known noise and ``sqrt(a^2 + (c s_i)^2)`` in quadrature) and,
+    where the shapes' noise is known, of its shape residuals (with the shapes' entry),
+    averaged over a log grid of the log-uniform priors, and Schwarz's ``k ln n`` for its
+    own parameters (as :meth:`search.stats.Fitted.bic`).  One candidate's discrepancy
+    plugged into every other's would favour the one it was read off: a flexible
+    candidate that absorbs the beam model's own error then wins over a simpler one that
+    fits as well at a level of its own."""
+    d = noise.discrepancy
+    n = measured.n_modes
+    floor = replace(noise, discrepancy=replace(d, a=d.prior_a[0], c=0.0, shape=0.0))
+    sf, ss = floor.sigmas(measured)
+    s = np.asarray(d.scale, dtype=float)[:n]
+    a = np.exp(np.linspace(*np.log(d.prior_a), grid))[:, None, None]
+    c = np.exp(np.linspace(*np.log(d.prior_c), grid))[None, :, None]
+    var_f = np.maximum(sf**2 - d.prior_a[0] ** 2, 0.0) + a**2 + (c * s) ** 2
+    shapes = ss is not None and noise.sources["shape"] != "prior"
+    if shapes:  # (grid, 1, modes): the shapes' entry of the discrepancy on its own grid
+        q = np.exp(np.linspace(*np.log(d.prior_shape), grid))[:, None, None]
+        var_s = ss[None, None, :] ** 2 + q**2
+
+    def log_mean_exp(v):
+        top = float(np.max(v))
+        return top + math.log(float(np.mean(np.exp(v - top))))
+
+    out = {}
+    for f in fits:
+        lf = log_mean_exp(-0.5 * np.sum(np.log(2 * np.pi * var_f) + f.e_f**2 / var_f,
+                                        axis=2))
+        ls = 0.0
+        if f.e_s is not None and ss is not None:
+            if shapes:
+                ls = log_mean_exp(-0.5 * np.sum(np.log(2 * np.pi * var_s)
+                                                + f.e_s[None] ** 2 / var_s, axis=(1, 2)))
+            else:  # an estimated level, the same for every candidate
+                ls = -0.5 * float(np.sum(f.e_s**2 / ss[None, :] ** 2))
+        out[f.name] = -2 * (lf + ls) + f.k * max(math.log(f.n), 2.0)
+    return out
+
+
 @dataclass(frozen=True)
 class Noise:
     """The measurement's noise: ``freq`` and ``shape`` relative standard deviations (None

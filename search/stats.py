@@ -45,6 +45,7 @@ from .noise import (
     MODEL_PRECISION,
     Noise,
     StatsError,
+    discrepancy_evidence,
     estimate_discrepancy,
     estimate_noise,
     known_part_test,
@@ -560,7 +561,9 @@ def judge(fitted, measured, noise, *, alpha=ALPHA, pure=None):
                                                                 measured), measured, alpha)
     here = not noise.known(measured)
     disc = full.discrepancy is not None and full.discrepancy.estimated
-    bic = {n: f.bic(full, measured) for n, f in fitted.items()}
+    # the discrepancy estimated: each candidate's evidence at a discrepancy of its own
+    bic = discrepancy_evidence(fitted.values(), full, measured) if disc else {
+        n: f.bic(full, measured) for n, f in fitted.items()}
     prob = probabilities(bic)
     bound = full.at_prior_bound() if here or disc else None
     shapes_estimated = full.sources["shape"] == "prior" and measured.shapes is not None

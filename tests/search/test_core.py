@@ -81,3 +81,41 @@ def test_a_candidate_without_a_response_misses_every_mode():
     assert c.respond((0.9,)) is None
     f = fit(c, md, Noise(0.01, None, "stated"), seeds=[(0.9,), (0.2,)])
     assert f.values["p"] < 0.1  # away from where nothing responds, to the truth at 0
+
+
+def test_each_candidate_is_weighed_at_a_discrepancy_of_its_own():
+    # a beam model's own error grows with the mode (c s_i); a simple candidate leaves it
+    # all, a flexible one (three parameters) half of it.  With the discrepancy read off
+    # the flexible one and plugged into both, the simple one's residual is many noise
+    # units and the flexible one took P 1.00 (a 3-D solid control read as a rotary mass,
+    # the virtual suite's seed 4); each at a level of its own, the simple one is in play
+    from dataclasses import replace
+
+    from models.beam import Beam
+    from search.noise import Discrepancy, discrepancy_evidence, discrepancy_of
+
+    beam = Beam(0.8, 0.04, 0.008, 70e9, 2700.0)
+    f = np.array([10.4, 65.2, 182.6, 357.8, 591.5, 883.6])
+    md = ModalData(f, frequency_std=2e-4 * f)
+    scale = np.asarray(discrepancy_of(beam, f).scale)
+    error = 0.06 * scale * np.array([1, -1, 1, 1, -1, 1])  # relative, per mode
+
+    def fitted(name, k, part):
+        return Fitted(name, {f"p{i}": 1.0 for i in range(k)}, part * error, None,
+                      np.zeros((f.size, k)))
+
+    simple, flexible = fitted("simple", 1, 1.0), fitted("flexible", 3, 0.33)
+    noise = Noise(None, None, "file", freq_hz=tuple(2e-4 * f),
+                  discrepancy=discrepancy_of(beam, f))
+    j = judge([simple, flexible], md, noise)
+    assert j.noise.discrepancy.model == "flexible"  # read off the best fit
+    assert j["simple"].probability > 0.05  # weighed at its own level: in play
+    plug = {c.name: c.bic(j.noise, md) for c in (simple, flexible)}
+    assert plug["simple"] - plug["flexible"] > 15  # the plug-in's verdict: odds e^7.5
+    own = discrepancy_evidence([simple, flexible], j.noise, md)
+    assert own["simple"] - own["flexible"] < 2 * math.log(10)  # within odds 10
+    # with no model error at all, the simple one fits as well and wins on its parameters
+    exact = [replace(c, e_f=np.zeros(f.size)) for c in (simple, flexible)]
+    e = discrepancy_evidence(exact, replace(noise, discrepancy=Discrepancy(
+        tuple(scale), model="flexible")), md)
+    assert e["simple"] < e["flexible"]
