@@ -803,9 +803,7 @@ def _train_singles(problem, effects, localization, executor, starts):
         first = train(members[0])
         out = [first, *(train(k, first) for k in members[1:])]
         out = [replace(t, heldout=problem.gap_of(t.beam, t.theory, problem.held)) for t in out]
-        head = _refitted(problem, out[0], seeds)
-        return [head, *(_refitted(problem, t, seeds, parent[t.name], head.refitted)
-                        for t in out[1:])]
+        return _refitted_chain(problem, out, seeds, parent)
 
     costs = [sum(_model_calls(problem, e, seeds, starts is not None or e.label not in parent)
                  for e in c) for c in chains]
@@ -827,16 +825,12 @@ def _judged_fits(problem, trained, seeds, with_nominal=False):
         at_train[t.name] = t.fitted or _refit(problem, t, refit=False)
     parent = _parents([t.effects[-1] for t in trained if len(t.effects) == 1])
 
-    def chain(members):
-        head = _refitted(problem, members[0], seeds)
-        return [head, *(_refitted(problem, k, seeds, parent[k.name], head.refitted)
-                        for k in members[1:])]
-
     todo = [t for t in trained if t.refitted is None]
     chains = _chains(todo, parent, name=lambda t: t.name)
     done = {t.name: t.refitted for t in trained if t.refitted is not None}
     done.update((t.name, t.refitted) for ts in _fan_out(
-        None, chain, chains, {t.name: t.effects for t in todo}) for t in ts)
+        None, lambda c: _refitted_chain(problem, c, seeds, parent), chains,
+        {t.name: t.effects for t in todo}) for t in ts)
     # the parents first, then the candidates that extend them (the judgement's order)
     for children in (False, True):
         full.update((t.name, done[t.name]) for t in trained if (t.name in parent) == children)
@@ -907,6 +901,15 @@ def _model_calls(problem, effect, seeds, scan):
     if effect.located:
         return 5 * (11 + len(seeds)) + extra
     return (len(SCAN) if effect.parameters_on(problem.nominal) else 1) + extra
+
+
+def _refitted_chain(problem, members, seeds, parent):
+    """A task's Trained (one extending none, then those extending it: ``parent``, {name:
+    its parent effect}) each refitted (:func:`_refitted`), the extending ones from the
+    first's refit too."""
+    head = _refitted(problem, members[0], seeds)
+    return [head, *(_refitted(problem, t, seeds, parent[t.name], head.refitted)
+                    for t in members[1:])]
 
 
 def _refitted(problem, t, seeds, parent=None, before=None):

@@ -2,11 +2,11 @@
 
 A gap diagnosis fits a dozen candidates, each independent of the others and each a few
 tens of milliseconds: too short for a pool of fresh processes (each would start by
-importing numpy and scipy, about 0.3 s), long enough for a fork (a copy of this process
-in about 5 ms, sharing its memory until written).  :func:`forked_map` hands each forked
-child a share of the items, does one share itself, and reads the children's results back
-through pipes (pickled): the same results, in the same order, as ``[fn(x) for x in
-items]``.  An exception in a child is raised here.
+importing numpy and scipy, 0.68 s measured here), long enough for a fork (a copy of this
+process in about 5 ms, sharing its memory until written). :func:`forked_map` hands each
+forked child a share of the items, does one share itself, and reads the children's
+results back through pipes (pickled): the same results, in the same order, as ``[fn(x)
+for x in items]``. An exception in a child is raised here.
 
 It forks only where that is safe and pays, else it maps in this process:
 
